@@ -215,7 +215,32 @@ class Scenario:
 
 # -- YAML with line numbers -------------------------------------------------
 
-def _compose(text: str, file: str) -> tuple[Any, dict[tuple, int], list[Problem]]:
+def compose_yaml(text: str, file: str) -> tuple[Any, dict[tuple, int], list[Problem]]:
+    """Plain YAML data with the line of every node, and its duplicate keys.
+
+    Only plain data is constructed (the safe loader: a Python object tag is
+    refused), and the node count is capped so that aliases cannot blow the
+    document up.
+
+    Parameters
+    ----------
+    text : str
+        The document.
+    file : str
+        Its file name, for messages.
+
+    Returns
+    -------
+    tuple
+        ``(data, lines, duplicates)``: the data (``None`` for an empty
+        document), the 1-based line of every node by its path of keys and
+        indices, and a :class:`Problem` per duplicate key.
+
+    Raises
+    ------
+    ScenarioError
+        For a syntax error, a refused tag or a document too large, with the line.
+    """
     loader = _Loader(text)
     try:
         node = loader.get_single_node()
@@ -250,6 +275,9 @@ def _compose(text: str, file: str) -> tuple[Any, dict[tuple, int], list[Problem]
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         line = mark.line + 1 if mark is not None else None
         what = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        if isinstance(exc, yaml.constructor.ConstructorError):
+            raise ScenarioError(Problem(f"refused YAML: {what} (only plain data is read, no Python objects)",
+                                        file, line)) from None
         raise ScenarioError(Problem(f"YAML syntax error: {what}", file, line)) from None
     finally:
         loader.dispose()
@@ -422,7 +450,7 @@ def parse_scenario(text: str, path: Path | None = None) -> Scenario:
         With every problem found, each located by file and line.
     """
     file = str(path) if path else "<scenario>"
-    data, lines, duplicates = _compose(text, file)
+    data, lines, duplicates = compose_yaml(text, file)
     c = _Checker(file, lines)
     c.problems.extend(duplicates)
     if data is None:

@@ -57,7 +57,7 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 import yaml
 
 from .errors import CosimError, Problem, ScenarioError
-from .scenario import Scenario, load_scenario, parse_scenario
+from .scenario import Scenario, compose_yaml, load_scenario, parse_scenario
 
 __all__ = [
     "RunTask", "ParameterSet", "SweepResult", "LocalExecutor", "DaskExecutor", "make_executor",
@@ -73,42 +73,6 @@ ParameterSet = tuple[tuple[str, Any], ...]
 
 
 # -- grid files ----------------------------------------------------------------------
-
-def _lines(text: str) -> dict[tuple, int]:
-    """Line of every node of a YAML document, by path of keys and indices."""
-    lines: dict[tuple, int] = {}
-    try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-    except yaml.YAMLError:
-        return lines
-
-    def walk(n, path):
-        lines[path] = n.start_mark.line + 1
-        if isinstance(n, yaml.MappingNode):
-            for k, v in n.value:
-                walk(v, path + (k.value if isinstance(k, yaml.ScalarNode) else str(k),))
-        elif isinstance(n, yaml.SequenceNode):
-            for i, v in enumerate(n.value):
-                walk(v, path + (i,))
-
-    if node is not None:
-        walk(node, ())
-    return lines
-
-
-def load_yaml(text: str, file: str):
-    """Plain YAML data (the safe loader: no Python objects), or a one-line ScenarioError."""
-    try:
-        return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = mark.line + 1 if mark else None
-        if isinstance(exc, yaml.constructor.ConstructorError):
-            tag = getattr(exc, "problem", "") or str(exc)
-            raise ScenarioError(Problem(f"refused YAML: {tag} (only plain data is read, no Python objects)",
-                                        file, line)) from None
-        raise ScenarioError(Problem(f"YAML syntax error: {getattr(exc, 'problem', None) or exc}", file, line)) from None
-
 
 def _value_problem(value) -> str | None:
     if isinstance(value, bool) or isinstance(value, str):
@@ -146,8 +110,8 @@ def parse_grid(text: str, scenario: Scenario, file: str = "<grid>") -> list[Para
         Listing every problem, each with the grid file and line.
     """
     problems: list[Problem] = []
-    data = load_yaml(text, file)
-    lines = _lines(text)
+    data, lines, duplicates = compose_yaml(text, file)
+    problems.extend(duplicates)
 
     def err(path, message):
         while path and path not in lines:
@@ -276,7 +240,7 @@ def scenario_with(path: str | Path, parameters: Iterable[tuple[str, Any]]) -> Sc
     if path.suffix.lower() in (".ssp", ".ssd"):
         raise ScenarioError(Problem("sweeps and tuning change a YAML scenario; write this SSP system as a "
                                     "YAML scenario to vary its parameters", str(path)))
-    data = yaml.load(path.read_text(encoding="utf-8"), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    data = compose_yaml(path.read_text(encoding="utf-8"), str(path))[0]
     for key, value in parameters:
         head, _, rest = key.partition(".")
         if head == "experiment":

@@ -59,8 +59,8 @@ import numpy as np
 import yaml
 
 from .errors import CosimError, Problem, ScenarioError
-from .scenario import Scenario, load_scenario
-from .sweep import (EXPERIMENT_KEYS, ParameterSet, _lines, _value_problem, load_yaml, make_executor, scenario_with,
+from .scenario import Scenario, compose_yaml, load_scenario
+from .sweep import (EXPERIMENT_KEYS, ParameterSet, _value_problem, make_executor, scenario_with,
                     unpinned, worker_name)
 
 __all__ = ["TunedParameter", "SignalConstraint", "Objective", "TuneSpec", "TuneResult", "load_spec",
@@ -288,8 +288,8 @@ def parse_spec(text: str, scenario: Scenario, file: str = "<tune spec>") -> Tune
         If the spec is malformed or names unknown components.
     """
     problems: list[Problem] = []
-    data = load_yaml(text, file)
-    lines = _lines(text)
+    data, lines, duplicates = compose_yaml(text, file)
+    problems.extend(duplicates)
 
     def err(path, message):
         while path and path not in lines:

@@ -80,7 +80,7 @@ CASES = [
     # -- scenario syntax and schema ---------------------------------------------------------
     scenario_case("yaml-syntax", "experiment: {stop: 1, step: 0.1\n", "s.yaml:2: YAML syntax error"),
     scenario_case("python-object-tag", "!!python/object/apply:os.system ['touch {dir}/pwned']\n",
-                  "s.yaml:1: YAML syntax error: could not determine a constructor", absent=("pwned",)),
+                  "s.yaml:1: refused YAML: could not determine a constructor", absent=("pwned",)),
     scenario_case("alias-bomb", BOMB, "s.yaml: document too large (alias expansion?)"),
     scenario_case("empty-file", "", "s.yaml:1: the scenario is empty"),
     Case("not-utf8", ("validate", "{dir}/s.yaml"), USER, "s.yaml: cannot read the scenario",

@@ -85,7 +85,7 @@ def test_duplicate_keys_are_errors():
     ("", "the scenario is empty"),
     ("[1, 2]", "the scenario must be a mapping"),
     ("experiment: {stop: 1, step: 0.1}\ncomponents: {a: {fmu: a.fmu}\n", "YAML syntax error"),
-    ("!!python/object/apply:os.system ['true']", "YAML syntax error"),
+    ("!!python/object/apply:os.system ['true']", "refused YAML"),
     ("components: {a: {fmu: a.fmu}}", "missing 'experiment'"),
     ("experiment: {stop: 1}\ncomponents: {a: {fmu: a.fmu}}", "experiment: missing 'step'"),
     ("experiment: {stop: 1, step: -0.1}\ncomponents: {a: {fmu: a.fmu}}", "experiment.step must be positive"),

@@ -73,6 +73,10 @@ def test_listed_runs_combine_with_the_grid():
     ("[1, 2]", "<grid>:1: a grid file is a mapping"),
     ("grid: {l.a: [1}", "<grid>:1: YAML syntax error"),
     ("grid: !!python/object/apply:os.system [true]", "<grid>:1: refused YAML: could not determine a constructor"),
+    ("grid: {l.a: [1]}\ngrid: {l.a: [2]}", "<grid>:2: duplicate key 'grid' (first at line 1)"),
+    ("\n".join(["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
+               + [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]" for i in range(1, 9)]),
+     "<grid>: document too large (alias expansion?)"),
 ])
 def test_bad_grid_files_are_refused_with_their_line(text, message):
     with pytest.raises(ScenarioError) as info:
