@@ -295,6 +295,61 @@ class ModelExchangeSlave(Slave):
         self.time = t_end
         return False
 
+    # -- the model equations (linearisation) --------------------------------------
+    @property
+    def n_states(self) -> int:
+        """Number of continuous states."""
+        return self._nx
+
+    def state_variables(self) -> tuple[tuple[Variable, Variable], ...]:
+        """``(state, derivative)`` variables in the order of the state vector (``<ModelStructure>``).
+
+        Raises
+        ------
+        FmuError
+            If the model structure does not list one derivative per state.
+        """
+        from fmpy import read_model_description
+
+        md = read_model_description(str(self.desc.unzip_dir), validate=False)
+        by_name = self.desc.by_name
+        pairs = tuple((by_name[d.variable.derivative.name], by_name[d.variable.name]) for d in md.derivatives
+                      if d.variable is not None and d.variable.derivative is not None)
+        if len(pairs) != self._nx:
+            raise FmuError(f"<ModelStructure> lists {len(pairs)} state derivatives for {self._nx} continuous states",
+                           str(self.desc.path), self.name)
+        return pairs
+
+    def _vector(self, short: str, call, n: int) -> np.ndarray:
+        out = np.zeros(n)
+        if n:
+            self._guard(self._fn(short), call, out.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), n)
+        return out
+
+    def continuous_states(self) -> np.ndarray:
+        """The continuous states ``x`` (``fmi*GetContinuousStates``)."""
+        return self._vector("GetContinuousStates", self._fmu.getContinuousStates, self._nx)
+
+    def set_continuous_states(self, x: np.ndarray) -> None:
+        """Set the continuous states (continuous-time mode; the integrator restarts at the next step)."""
+        x = np.ascontiguousarray(x, dtype=np.float64)
+        if self._nx:
+            self._guard(self._fn("SetContinuousStates"), self._fmu.setContinuousStates,
+                        x.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), self._nx)
+
+    def state_derivatives(self) -> np.ndarray:
+        """``x'`` at the current states, inputs and time (``fmi2GetDerivatives``, FMI 3.0's equivalent)."""
+        short = "GetDerivatives" if self.desc.major == 2 else "GetContinuousStateDerivatives"
+        return self._vector(short, self._get_derivatives(), self._nx)
+
+    def state_nominals(self) -> np.ndarray:
+        """Nominal values of the continuous states, as the FMU reports them (1 where it knows none)."""
+        return self._vector("GetNominalsOfContinuousStates", self._fmu.getNominalsOfContinuousStates, self._nx)
+
+    def event_indicators(self) -> np.ndarray:
+        """The event indicators at the current states, inputs and time."""
+        return self._vector("GetEventIndicators", self._fmu.getEventIndicators, self._nz)
+
     # -- state ---------------------------------------------------------------------
     def get_state(self) -> _SavedState:
         """Save the FMU state (``getFMUstate``) with the pending time event."""

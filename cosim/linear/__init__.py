@@ -13,6 +13,7 @@ Modules: :mod:`~cosim.linear.operating` (run to the operating point),
 :mod:`~cosim.linear.components` (per-component models),
 :mod:`~cosim.linear.realization` (identification, conversions),
 :mod:`~cosim.linear.hooks` (analytic models by FMU model name),
+:mod:`~cosim.linear.derivatives` (model-exchange FMUs from their state derivatives),
 :mod:`~cosim.linear.discrete` (the co-simulation schedule),
 :mod:`~cosim.linear.system` (wiring), :mod:`~cosim.linear.margins`,
 :mod:`~cosim.linear.plots`, :mod:`~cosim.linear.variants` (other steps and
@@ -33,6 +34,7 @@ __all__ = [
     "ComponentModel", "Perturbation", "linearize_component",
     "ScheduledModel", "schedule", "Verdict",
     "AnalyticModel", "HookContext", "register_hook", "unregister_hook",
+    "StateDerivativeModel", "state_derivative_model",
     "OperatingPoint", "LinearizationError", "UnknownConnectionError", "with_steps", "with_parameters",
 ]
 
@@ -44,6 +46,7 @@ _WHERE = {
     "ComponentModel": "components", "Perturbation": "components", "linearize_component": "components",
     "ScheduledModel": "discrete", "schedule": "discrete", "Verdict": "stability",
     "AnalyticModel": "hooks", "HookContext": "hooks", "register_hook": "hooks", "unregister_hook": "hooks",
+    "StateDerivativeModel": "derivatives", "state_derivative_model": "derivatives",
     "OperatingPoint": "operating", "LinearizationError": "errors", "UnknownConnectionError": "errors",
     "with_steps": "variants", "with_parameters": "variants",
 }

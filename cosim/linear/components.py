@@ -30,10 +30,15 @@ step the map the component actually applies there.
   (:mod:`cosim.linear.hooks`) returns the matrices; the identification still
   runs as a check when the FMU can save its state.
 
+* **derivatives** (a model-exchange FMU, integrated by the master, without a
+  hook): its continuous model is the Jacobian of its state derivatives and
+  outputs (:mod:`cosim.linear.derivatives`), reduced to the part its inputs
+  move and its outputs see; the step map is its zero-order-hold sampling at
+  the component's step, and the identification through the integrator still
+  runs as a check when the FMU can save its state.
+
 From the step map come the usual sampled form and, when the FMU is a sampled
 continuous system, a continuous-time model (inverse zero-order hold).
-
-Model-exchange FMUs are not covered: the master runs co-simulation FMUs only.
 """
 
 from __future__ import annotations
@@ -47,8 +52,10 @@ import numpy as np
 import scipy.linalg
 
 from ..fmi.description import FmuDescription, Variable
+from ..fmi.model_exchange import ModelExchangeSlave
 from ..fmi.slave import Slave
 from ..system import Component
+from .derivatives import state_derivative_model
 from .errors import LinearizationError
 from .hooks import HookContext, hook_for
 from .realization import era, identify, response_scales, sampled_from_step_map, step_map_from_sampled, zoh_to_continuous
@@ -120,10 +127,12 @@ class ComponentModel:
         Continuous-time model whose zero-order-hold sampling is ``sampled``
         (``None`` when there is none, e.g. a dead-beat or delaying step map).
     method : str
-        ``"analytic"``, ``"identified"`` or ``"static"`` (no state).
+        ``"analytic"``, ``"identified"``, ``"static"`` (identified, no state)
+        or ``"derivatives"`` (a model-exchange FMU's state derivatives).
     consistency : float
         Relative disagreement between the two perturbation sizes (or between
-        the analytic model and the identification); ``nan`` if not checked.
+        the analytic model and the identification; for ``"derivatives"`` the
+        larger of the two); ``nan`` if not checked.
     fit_error : float
         Relative misfit of the realization to the measured responses.
     warnings : tuple of str
@@ -395,29 +404,67 @@ def _response(A, B, Cw, Dw, steps: int) -> np.ndarray:
     return out
 
 
-def _from_hook(hook, component: Component, ctx: HookContext, measured, size, perturbation: Perturbation):
-    """Step map, sampled and continuous matrices from an analytic hook, checked against ``measured``."""
-    model = hook(ctx)
-    A, B, C, D = model.matrices(list(ctx.inputs), list(ctx.outputs))
-    h = ctx.step
-    if model.dt == 0:
+def _from_model(A, B, C, D, dt: float, component: Component, h: float, measured, size,
+                perturbation: Perturbation, source: str):
+    """Step map, sampled and continuous matrices of a linear model at ``dt``, checked against ``measured``.
+
+    ``dt`` is 0 (continuous: sampled by zero-order hold at ``h``) or ``h``;
+    ``source`` names the model in messages.
+    """
+    if dt == 0:
         Ad, Bd = _discretise(A, B, h)
         continuous = (A, B, C, D)
-    elif math.isclose(model.dt, h, rel_tol=1e-9):
+    elif math.isclose(dt, h, rel_tol=1e-9):
         Ad, Bd = A, B
         cont = zoh_to_continuous(Ad, Bd, h)
         continuous = None if cont is None else (*cont, C, D)
     else:
-        raise LinearizationError(f"component '{component.name}': the analytic model is sampled at "
-                                 f"{model.dt:g} s, not at the component's step {h:g} s")
+        raise LinearizationError(f"component '{component.name}': {source} is sampled at "
+                                 f"{dt:g} s, not at the component's step {h:g} s")
     Cw, Dw = step_map_from_sampled(Ad, Bd, C, D)
     consistency, warnings = math.nan, []
     if measured is not None:
         consistency = _relative_difference(measured, _response(Ad, Bd, Cw, Dw, len(measured)), size)
         if consistency > perturbation.tolerance:
-            warnings.append(f"the analytic model differs from the identified step response by "
+            warnings.append(f"{source} differs from the identified step response by "
                             f"{consistency:.2g} (relative)")
     return (Ad, Bd, Cw, Dw), (Ad, Bd, C, D), continuous, consistency, 0.0, warnings
+
+
+def _from_hook(hook, component: Component, ctx: HookContext, measured, size, perturbation: Perturbation):
+    """Step map, sampled and continuous matrices from an analytic hook, checked against ``measured``."""
+    model = hook(ctx)
+    A, B, C, D = model.matrices(list(ctx.inputs), list(ctx.outputs))
+    return _from_model(A, B, C, D, model.dt, component, ctx.step, measured, size, perturbation,
+                       "the analytic model")
+
+
+def _from_derivatives(slave: ModelExchangeSlave, component: Component, inputs: list[Variable],
+                      outputs: list[Variable], h: float, measured, size, perturbation: Perturbation):
+    """Step map, sampled and continuous matrices from a model-exchange FMU's state derivatives.
+
+    The continuous model is reduced to its minimal part (a state the inputs
+    do not move or the outputs do not see would be a spurious pole of the
+    loop), then checked against ``measured`` like an analytic model.
+    """
+    model = state_derivative_model(slave, inputs, outputs, perturbation.relative, perturbation.check_factor)
+    noise = 0.0 if math.isnan(model.consistency) else model.consistency
+    (A, B, C, D), hidden = model.minimal(max(1e-9, 10.0 * noise))
+    warnings = list(model.warnings)
+    if model.consistency > perturbation.tolerance:
+        warnings.append(f"central differences of the state derivatives at {perturbation.relative:g} and "
+                        f"{perturbation.relative * perturbation.check_factor:g} (relative) disagree by "
+                        f"{model.consistency:.2g}: the model is strongly nonlinear here")
+    size_of = max(1.0, float(np.max(np.abs(np.linalg.eigvals(model.A)), initial=0.0)))
+    unstable = hidden[hidden.real > 1e-9 * size_of]
+    if unstable.size:
+        warnings.append(f"unstable modes the inputs do not move or the outputs do not see are left out of the "
+                        f"loop: {', '.join(f'{p:.4g}' for p in unstable[:4])} 1/s")
+    step_map, sampled, continuous, check, fit, more = _from_model(
+        A, B, C, D, 0.0, component, h, measured, size, perturbation,
+        "the continuous model from the state derivatives")
+    consistency = check if math.isnan(model.consistency) else max(model.consistency, float(np.nan_to_num(check)))
+    return step_map, sampled, continuous, consistency, fit, warnings + more
 
 
 def _from_identification(measured, size, consistency: float, h: float, perturbation: Perturbation):
@@ -484,7 +531,8 @@ def linearize_component(component: Component, slave: Slave, perturbation: Pertur
     Raises
     ------
     LinearizationError
-        If the FMU can neither save its state nor be linearised by a hook.
+        If the FMU can neither save its state nor be linearised by a hook or
+        its state derivatives.
     """
     desc = component.desc
     inputs = real_inputs(desc)
@@ -495,19 +543,20 @@ def linearize_component(component: Component, slave: Slave, perturbation: Pertur
     u0 = np.array([float(slave.get_value(v)) for v in inputs])
     y0 = np.array([float(slave.get_value(v)) for v in outputs])
     hook = hook_for(desc.model_name) if use_hooks else None
+    from_derivatives = hook is None and isinstance(slave, ModelExchangeSlave)
+    nominal = _nominals(desc)
+    scale = np.array([max(abs(u), abs(nominal.get(v.name, 1.0))) for u, v in zip(u0, inputs)])
 
     measured = feedthrough = None
     later: list[np.ndarray] = []  # responses to pulses at the later steps of the period
     size_notes: list[str] = []
     consistency = math.nan
     if desc.can_get_set_state:
-        nominal = _nominals(desc)
-        scale = np.array([max(abs(u), abs(nominal.get(v.name, 1.0))) for u, v in zip(u0, inputs)])
         du = perturbation.relative * scale
         probe = _Probe(slave, inputs, outputs, u0, t0, h)
         try:
             measured = _markov(probe, du, perturbation.horizon)
-            if hook is None:
+            if hook is None and not from_derivatives:
                 check = _markov(probe, du * perturbation.check_factor, perturbation.horizon)
                 consistency = _relative_difference(measured, check, scale)
                 measured, du, consistency, note = _smallest_agreeing(probe, measured, du, consistency, scale,
@@ -519,7 +568,7 @@ def linearize_component(component: Component, slave: Slave, perturbation: Pertur
                 feedthrough = _instant_feedthrough(probe, slave, du)
         finally:
             probe.close()
-    elif hook is None:
+    elif hook is None and not from_derivatives:
         raise LinearizationError(f"component '{component.name}': its FMU cannot save and restore its state "
                                  f"(canGetAndSetFMUstate=false), so it cannot be identified; register an "
                                  f"analytic hook for model '{desc.model_name}'")
@@ -531,6 +580,10 @@ def linearize_component(component: Component, slave: Slave, perturbation: Pertur
         step_map, sampled, continuous, consistency, fit, warnings = _from_hook(
             hook, component, ctx, measured, scale, perturbation)
         method = "analytic"
+    elif from_derivatives:
+        step_map, sampled, continuous, consistency, fit, warnings = _from_derivatives(
+            slave, component, inputs, outputs, h, measured, scale, perturbation)
+        method = "derivatives"
     else:
         step_map, sampled, continuous, consistency, fit, warnings = _from_identification(
             measured, scale, consistency, h, perturbation)
