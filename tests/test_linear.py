@@ -357,6 +357,14 @@ def test_analytic_hook_is_used_and_checked(cfmu, scenario):
         unregister_hook("Lag")
 
 
+def test_installed_packages_declare_their_hook_modules():
+    from cosim.linear.hooks import installed_hook_modules, load_hook_modules
+
+    assert "components.plant.linearization" in installed_hook_modules()
+    with pytest.raises(LinearizationError, match="hook module 'no_such_hooks' cannot be imported"):
+        load_hook_modules(["no_such_hooks"])
+
+
 def test_loop_margins_of_a_known_transfer_function():
     """Our crossover search agrees with python-control's polynomial method (continuous)."""
     L = control.tf([4.0], [1.0, 3.0, 3.0, 1.0]) * control.tf([1.0, 2.0], [1.0, 5.0])

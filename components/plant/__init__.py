@@ -20,6 +20,9 @@ Modules
     and external wrenches, its own integrator, the balance wrench.
 ``plant_fmu``
     The FMI 2.0 co-simulation wrapper ``MssPlant``.
+``linearization``
+    The continuous-time linear model of a core at its state (Pinocchio's
+    analytical derivatives) and the linearisation hook of the plant FMU.
 
 This file imports nothing so that listing the package stays cheap.
 """

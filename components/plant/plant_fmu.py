@@ -44,6 +44,30 @@ def _array_units(name: str, units: tuple[str, ...]) -> dict[str, str]:
     return {f"{name}[{i + 1}]": unit for i, unit in enumerate(units)}
 
 
+def plant_core(store_mass: float, friction: bool, substep: float, base_z: float) -> PlantCore:
+    """The core an :class:`MssPlant` with these parameter values simulates.
+
+    Parameters
+    ----------
+    store_mass
+        Mass of the basic-finner store, kg.
+    friction
+        Joint friction (the default coefficients) on.
+    substep
+        Longest internal RK4 substep, s.
+    base_z
+        Height of the mechanism origin above the floor, m.
+
+    Returns
+    -------
+    PlantCore
+        At rest at joint positions zero; the caller places it.
+    """
+    base = (float(MSS_BASE_POSITION[0]), float(MSS_BASE_POSITION[1]), float(base_z))
+    arm = ArmModel(basic_finner_store(float(store_mass)), base_position=base)
+    return PlantCore(arm, friction=DEFAULT_FRICTION if friction else NO_FRICTION, substep=float(substep))
+
+
 class MssPlant(CoreStateMixin, Fmi2Slave):
     """The MSS arm with the store on the balance (thesis Chapter III-IV plant)."""
 
@@ -164,10 +188,7 @@ class MssPlant(CoreStateMixin, Fmi2Slave):
                                     description=description, getter=lambda: float(buffer[index])))
 
     def _make_core(self) -> PlantCore:
-        base = (float(MSS_BASE_POSITION[0]), float(MSS_BASE_POSITION[1]), float(self.base_z))
-        arm = ArmModel(basic_finner_store(float(self.store_mass)), base_position=base)
-        return PlantCore(arm, friction=DEFAULT_FRICTION if self.friction else NO_FRICTION,
-                         substep=float(self.substep))
+        return plant_core(self.store_mass, self.friction, self.substep, self.base_z)
 
     def _rebind_outputs(self) -> None:
         """Point the output getters at a new core's arrays."""

@@ -8,6 +8,12 @@ parameter values, a reader for any variable of the live FMU) and returns the
 matrices in continuous time (``dt = 0``) or sampled at the component's step.
 Hooks are optional: a component without one is identified.
 
+A package that ships FMUs can declare its hook modules as entry points of
+the group ``cosim.linear_hooks`` (``[project.entry-points."cosim.linear_hooks"]``
+in its ``pyproject.toml``); :func:`installed_hook_modules` lists them and
+:func:`cosim.linear.linearize` imports them, so that its FMUs are linearised
+analytically wherever they are used without ``--hooks``.
+
 Examples
 --------
 >>> import numpy as np
@@ -29,7 +35,8 @@ import numpy as np
 
 from .errors import LinearizationError
 
-__all__ = ["AnalyticModel", "HookContext", "Hook", "register_hook", "unregister_hook", "hook_for", "load_hook_modules"]
+__all__ = ["AnalyticModel", "HookContext", "Hook", "register_hook", "unregister_hook", "hook_for", "load_hook_modules",
+           "installed_hook_modules", "ENTRY_POINT_GROUP"]
 
 
 @dataclass(frozen=True)
@@ -125,6 +132,9 @@ Hook = Callable[[HookContext], AnalyticModel]
 
 _HOOKS: dict[str, Hook] = {}
 
+ENTRY_POINT_GROUP = "cosim.linear_hooks"
+"""Entry-point group under which installed packages declare their hook modules."""
+
 
 def register_hook(model_name: str, hook: Hook) -> None:
     """Use ``hook`` to linearise every component whose FMU has this ``modelName``."""
@@ -154,3 +164,16 @@ def load_hook_modules(modules: list[str] | tuple[str, ...]) -> None:
             importlib.import_module(name)
         except ImportError as exc:
             raise LinearizationError(f"hook module '{name}' cannot be imported: {exc}") from None
+
+
+def installed_hook_modules() -> list[str]:
+    """Hook modules declared by installed packages (entry-point group :data:`ENTRY_POINT_GROUP`).
+
+    Returns
+    -------
+    list of str
+        Module names, sorted by entry-point name.
+    """
+    from importlib.metadata import entry_points
+
+    return [ep.value.split(":")[0] for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name)]

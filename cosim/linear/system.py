@@ -34,7 +34,7 @@ from ..system import Connection, System
 from .components import ComponentModel, Perturbation, linearize_component, signal_name
 from .discrete import ScheduledModel, schedule
 from .errors import UnknownConnectionError
-from .hooks import load_hook_modules
+from .hooks import installed_hook_modules, load_hook_modules
 from .operating import OperatingPoint, system_of
 from .stability import Verdict, continuous_verdict
 
@@ -251,7 +251,9 @@ def linearize(scenario: Scenario | System | str | Path, at: float, perturbation:
     perturbation : Perturbation
         Perturbation sizes and identification settings.
     hook_modules : sequence of str
-        Modules to import first; they register analytic hooks.
+        Modules to import first; they register analytic hooks.  The hook
+        modules installed packages declare (:func:`~cosim.linear.hooks.installed_hook_modules`)
+        are imported as well.
     use_hooks : bool
         Use registered analytic hooks (otherwise identify every component).
     all_outputs : bool
@@ -276,7 +278,7 @@ def linearize(scenario: Scenario | System | str | Path, at: float, perturbation:
     stable (max |z| = 0.9998 at dt = 0.001 s, ...)
     """
     system = system_of(scenario)
-    load_hook_modules(list(hook_modules))
+    load_hook_modules(list(hook_modules) + (installed_hook_modules() if use_hooks else []))
     read = {(c.src_comp, c.src.name) for c in system.connections}
     period = math.lcm(*(c.decimation for c in system.components.values()))
     with OperatingPoint(system, at) as op:
