@@ -41,6 +41,21 @@ def test_linearize_reports_a_step_rate_instability(loop, tmp_path, capsys):
     assert data["continuous"]["verdict"]["status"] == "stable"
     assert data["components"]["plant"]["method"] == "identified"
     assert data["components"]["ctrl"]["step_map"]["D"] == [[-30.0]]
+    # the fastest mode over the 1.5 s left of the run: |z|^15 steps, sign-alternating (5 Hz at 0.1 s)
+    assert f"grows x{abs(z) ** 15:.3g} over the 1.5 s left of the run" in text
+    assert data["scheduled"]["growth_over_remaining"] == pytest.approx(abs(z) ** 15, rel=1e-6)
+
+
+def test_marginal_rate_relabels_slow_growth_and_is_checked(loop, tmp_path, capsys):
+    z = math.exp(-0.1) - 30 * (1 - math.exp(-0.1))
+    rate = math.log(abs(z)) / 0.1
+    assert main(["linearize", str(loop(0.1)), "--at", "0.5", "--out", str(tmp_path / "a"),
+                 "--marginal-rate", str(1.01 * rate)]) == 0
+    assert "verdict: marginal (max |z| = 1.95004" in capsys.readouterr().out
+    assert main(["linearize", str(loop(0.1)), "--at", "0.5", "--out", str(tmp_path / "b"),
+                 "--marginal-rate", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert "marginal rate must be a finite rate >= 0" in err and "Traceback" not in err
 
 
 def test_margins_writes_json_plots_and_a_table(loop, tmp_path, capsys):

@@ -90,6 +90,24 @@ def test_verdicts():
     assert continuous_verdict(np.array([-1.0 + 5j, 1e-3])).status == "unstable"
 
 
+def test_verdict_gives_the_fastest_mode_and_its_growth():
+    dt, f = 1e-3, 5.0
+    z = 1.01 * np.exp(2j * math.pi * f * dt)
+    v = discrete_verdict(np.array([z, z.conjugate(), 0.5]), dt)
+    assert v.status == "unstable" and v.frequency == pytest.approx(f, rel=1e-12)
+    assert v.growth(0.1) == pytest.approx(1.01 ** 100, rel=1e-12)
+    rate = math.log(1.01) / dt  # 9.95 1/s
+    assert discrete_verdict(np.array([z]), dt, marginal_rate=1.01 * rate).status == "marginal"
+    assert discrete_verdict(np.array([z]), dt, marginal_rate=0.99 * rate).status == "unstable"
+    assert discrete_verdict(np.array([0.9]), dt, marginal_rate=50.0).status == "stable"
+    c = continuous_verdict(np.array([0.3 + 2j * math.pi * 4, -5.0]), marginal_rate=0.5)
+    assert c.status == "marginal" and c.frequency == pytest.approx(4.0) and c.growth(2.0) == pytest.approx(math.exp(0.6))
+    assert continuous_verdict(np.array([0.6]), marginal_rate=0.5).status == "unstable"
+    assert "at 5 Hz" in str(v) and "marginal up to" in str(discrete_verdict(np.array([z]), dt, 1.0))
+    with pytest.raises(ValueError, match="marginal_rate"):
+        discrete_verdict(np.array([z]), dt, marginal_rate=-1.0)
+
+
 # --- identification through the Slave interface, with scripted FMUs ----------------------------
 
 class ScriptedSlave:

@@ -29,6 +29,8 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="input perturbation relative to max(|u|, nominal) (default 1e-4)")
     p.add_argument("--horizon", type=int, default=128, metavar="STEPS",
                    help="steps recorded after each input pulse when identifying an FMU (default 128)")
+    p.add_argument("--marginal-rate", type=float, default=0.0, metavar="RATE",
+                   help="call poles growing no faster than RATE (1/s) marginal, not unstable (default 0)")
     p.add_argument("--base-step", type=float, metavar="S", help="replace the scenario's base step, s")
     p.add_argument("--step", dest="steps", action="append", default=[], metavar="COMPONENT=S",
                    help="replace a component's step, s (repeatable), e.g. --step ctrl=0.002")
@@ -71,7 +73,7 @@ def _linearize(args, system):
     from .system import linearize
 
     return linearize(system, args.at, Perturbation(relative=args.perturbation, horizon=args.horizon),
-                     hook_modules=args.hooks)
+                     hook_modules=args.hooks, marginal_rate=args.marginal_rate)
 
 
 def _z(p: complex) -> str:
@@ -115,6 +117,8 @@ def cmd_linearize(args) -> int:
     print(f"as scheduled ({system.scenario.experiment.algorithm}, period {s.period} x {s.base_step:g} s):")
     _print_poles(f"poles z at dt = {s.dt:g} s", lin.poles, True)
     print(f"  verdict: {lin.verdict}")
+    if lin.growth_note():
+        print(f"  {lin.growth_note()}")
     if lin.continuous is not None:
         print("continuous time (no sampling):")
         _print_poles("poles s (1/s)", lin.continuous_poles, False)
@@ -148,6 +152,8 @@ def cmd_margins(args) -> int:
         print(f"{system.scenario.name}: margins at t = {lin.time:g} s; closed loop as scheduled: "
               f"{lin.verdict.status}"
               + (f", in continuous time: {lin.continuous_verdict.status}" if lin.continuous is not None else ""))
+        if lin.growth_note():
+            print(lin.growth_note())
         print(report.table())
         for w in lin.warnings:
             print(f"warning: {w}")

@@ -120,9 +120,9 @@ class ScheduledModel:
         A = self.lifted.A
         return np.linalg.eigvals(A) if A.size else np.zeros(0, dtype=complex)
 
-    def verdict(self) -> Verdict:
-        """Stability of the schedule."""
-        return discrete_verdict(self.poles(), self.dt)
+    def verdict(self, marginal_rate: float = 0.0) -> Verdict:
+        """Stability of the schedule (poles growing up to ``marginal_rate`` 1/s count as marginal)."""
+        return discrete_verdict(self.poles(), self.dt, marginal_rate)
 
     def loop(self) -> control.StateSpace:
         """The break transfer ``P: v -> w`` over one period (lifted; ``r = 0``).

@@ -34,6 +34,7 @@ from ..system import Connection, System
 from .components import ComponentModel, Perturbation, linearize_component, signal_name
 from .discrete import ScheduledModel, schedule
 from .errors import UnknownConnectionError
+from .errors import LinearizationError
 from .hooks import installed_hook_modules, load_hook_modules
 from .operating import OperatingPoint, system_of
 from .stability import Verdict, continuous_verdict
@@ -62,6 +63,8 @@ class LinearizedSystem:
         continuous model; :attr:`continuous_note` says which).
     continuous_note : str
         Why there is no continuous model, or an empty string.
+    marginal_rate : float
+        Poles growing no faster than this (1/s) are called marginal.
     """
 
     system: System = field(repr=False)
@@ -71,6 +74,7 @@ class LinearizedSystem:
     scheduled: ScheduledModel = field(repr=False)
     continuous: control.StateSpace | None = field(repr=False)
     continuous_note: str = ""
+    marginal_rate: float = 0.0
 
     @property
     def poles(self) -> np.ndarray:
@@ -80,7 +84,7 @@ class LinearizedSystem:
     @property
     def verdict(self) -> Verdict:
         """Stability as scheduled."""
-        return self.scheduled.verdict()
+        return self.scheduled.verdict(self.marginal_rate)
 
     @property
     def continuous_poles(self) -> np.ndarray | None:
@@ -91,7 +95,21 @@ class LinearizedSystem:
     def continuous_verdict(self) -> Verdict | None:
         """Stability in continuous time (without the co-simulation's sampling)."""
         p = self.continuous_poles
-        return None if p is None else continuous_verdict(p)
+        return None if p is None else continuous_verdict(p, self.marginal_rate)
+
+    @property
+    def remaining(self) -> float:
+        """Time from the operating point to the scenario's stop time, s."""
+        return max(self.system.scenario.experiment.stop - self.time, 0.0)
+
+    def growth_note(self) -> str:
+        """How much the fastest mode of the schedule grows or decays over the rest of the run."""
+        v = self.verdict
+        if self.remaining <= 0 or v.max_real in (None, -math.inf):
+            return ""
+        at = f" at {v.frequency:.3g} Hz" if v.frequency > 0 else " (real)"
+        return (f"slowest-decaying mode{at} {'grows' if v.max_real > 0 else 'decays'} "
+                f"x{v.growth(self.remaining):.3g} over the {self.remaining:.3g} s left of the run")
 
     @property
     def warnings(self) -> list[str]:
@@ -114,7 +132,9 @@ class LinearizedSystem:
         s = self.scheduled
         d = {"scenario": self.system.scenario.file, "time": self.time, "base_step": s.base_step,
              "period_steps": s.period, "algorithm": self.system.scenario.experiment.algorithm,
-             "scheduled": {"dt": s.dt, "poles_z": cplx(_sorted(self.poles)), "verdict": self.verdict.as_dict()},
+             "scheduled": {"dt": s.dt, "poles_z": cplx(_sorted(self.poles)), "verdict": self.verdict.as_dict(),
+                           "remaining_s": self.remaining,
+                           "growth_over_remaining": self.verdict.growth(self.remaining)},
              "continuous": None, "continuous_note": self.continuous_note,
              "inputs": list(s.inputs), "outputs": list(s.outputs),
              "components": {n: m.as_dict() for n, m in self.components.items()},
@@ -237,7 +257,8 @@ def resolve_breaks(system: System, texts: Sequence[str]) -> list[Connection]:
 
 
 def linearize(scenario: Scenario | System | str | Path, at: float, perturbation: Perturbation = Perturbation(),
-              hook_modules: Sequence[str] = (), use_hooks: bool = True, all_outputs: bool = False
+              hook_modules: Sequence[str] = (), use_hooks: bool = True, all_outputs: bool = False,
+              marginal_rate: float = 0.0
               ) -> LinearizedSystem:
     """Linearise a wired scenario at a time of its run.
 
@@ -259,6 +280,10 @@ def linearize(scenario: Scenario | System | str | Path, at: float, perturbation:
     all_outputs : bool
         Model every real output; by default only the outputs that connections
         read (and the system's inputs and outputs are those).
+    marginal_rate : float
+        Poles growing no faster than this (1/s) are called marginal in the
+        verdicts, e.g. modes too slow to matter over the run, or below what
+        an identified model resolves.
 
     Returns
     -------
@@ -277,6 +302,8 @@ def linearize(scenario: Scenario | System | str | Path, at: float, perturbation:
     >>> print(lin.verdict)                                              # doctest: +SKIP
     stable (max |z| = 0.9998 at dt = 0.001 s, ...)
     """
+    if not (marginal_rate >= 0.0 and math.isfinite(marginal_rate)):
+        raise LinearizationError(f"the marginal rate must be a finite rate >= 0 (1/s), not {marginal_rate}")
     system = system_of(scenario)
     load_hook_modules(list(hook_modules) + (installed_hook_modules() if use_hooks else []))
     read = {(c.src_comp, c.src.name) for c in system.connections}
@@ -297,4 +324,4 @@ def linearize(scenario: Scenario | System | str | Path, at: float, perturbation:
             cont = continuous_closed_loop(system, models)
         except (ValueError, np.linalg.LinAlgError) as exc:
             note = f"the continuous closed loop cannot be formed: {exc}"
-    return LinearizedSystem(system, op.time, start, models, sched, cont, note)
+    return LinearizedSystem(system, op.time, start, models, sched, cont, note, marginal_rate)
