@@ -350,6 +350,12 @@ def test_analytic_hook_is_used_and_checked(cfmu, scenario):
         register_hook("Lag", lambda ctx: lag(ctx, scale=2.0))
         wrong = linearize(path, at=0.5)
         assert any("analytic model differs" in w for w in wrong.warnings)
+        # right at the instant, slightly off later (what a model frozen on a moving trajectory looks like)
+        register_hook("Lag", lambda ctx: lag(ctx, scale=1.01))
+        drifting = linearize(scenario(LAG_LOOP.format(h=0.01, hc=0.01, k=5.0), "fine.yaml"), at=0.5)
+        assert drifting.components["plant"].consistency < 1e-3
+        assert any("departs from it" in w and "operating point moves" in w for w in drifting.warnings)
+        assert not any("analytic model differs" in w for w in drifting.warnings)
         register_hook("Lag", lambda ctx: AnalyticModel([[0.0]], [[1.0]], [[1.0]], [[0.0]], ("u",), ("x",)))
         with pytest.raises(LinearizationError, match="lacks the outputs y"):
             linearize(path, at=0.5)

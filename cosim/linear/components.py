@@ -201,6 +201,10 @@ class ComponentModel:
         return d
 
 
+_MODEL_CHECK_STEPS = 4
+"""Steps of the identified response an analytic or derivative model is checked on."""
+
+
 def signal_name(component: str, variable: str) -> str:
     """A python-control signal name for ``component.variable`` (no dots allowed there)."""
     return f"{component}:{variable.replace('.', ':')}"
@@ -424,10 +428,20 @@ def _from_model(A, B, C, D, dt: float, component: Component, h: float, measured,
     Cw, Dw = step_map_from_sampled(Ad, Bd, C, D)
     consistency, warnings = math.nan, []
     if measured is not None:
-        consistency = _relative_difference(measured, _response(Ad, Bd, Cw, Dw, len(measured)), size)
+        # The model holds at the instant; over the horizon a moving operating point drifts away
+        # from it, which is no error of the model: it is checked on the first steps only.
+        so, si = response_scales(measured, size)
+        error = np.abs(measured - _response(Ad, Bd, Cw, Dw, len(measured))) * si[None, None, :] / so[None, :, None]
+        first = min(len(measured), _MODEL_CHECK_STEPS)
+        consistency = float(np.max(error[:first], initial=0.0))
+        drift = float(np.max(error, initial=0.0))
         if consistency > perturbation.tolerance:
             warnings.append(f"{source} differs from the identified step response by "
-                            f"{consistency:.2g} (relative)")
+                            f"{consistency:.2g} (relative) over its first {first} steps")
+        elif drift > perturbation.tolerance:
+            warnings.append(f"{source} agrees with the identified step response over its first {first} steps "
+                            f"({consistency:.2g}) and departs from it by {drift:.2g} within {len(measured)} "
+                            f"steps: the operating point moves, and a model frozen at it drifts")
     return (Ad, Bd, Cw, Dw), (Ad, Bd, C, D), continuous, consistency, 0.0, warnings
 
 
