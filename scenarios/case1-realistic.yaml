@@ -38,10 +38,11 @@ components:
       gravity: 9.81
       mach: 0.0
       enable_aero: false
+      interpolation: pchip
       substep: 1.0e-3
   aero:
     fmu: aero
-    parameters: {mach: 0.0, enable_links: false, use_store_velocity: false}
+    parameters: {mach: 0.0, enable_links: false, use_store_velocity: false, interpolation: pchip}
   balance:
     fmu: balance
     parameters: {seed: 3}

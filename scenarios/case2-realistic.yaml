@@ -38,6 +38,11 @@
 # the controller (balance reading minus the believed weight; link-drag joint
 # efforts; wind-off reading), from `python -m components.controller.captive`.
 #
+# Aerodynamic tables: PCHIP (`interpolation: pchip`, aero and free flight
+# alike), whose slopes stay continuous across the table nodes; `linear`
+# reproduces the thesis's module. The release pose is a table node, so the
+# captive figures are the same under both.
+#
 # Components are listed so that the master steps them controller -> act1..act6
 # -> plant -> aero -> balance -> freeflight (see `cosim validate`): the
 # controller acts on the measurements of t within the macro step from t, and
@@ -60,10 +65,11 @@ components:
       gravity: 9.81
       mach: 0.1
       enable_aero: true
+      interpolation: pchip
       substep: 1.0e-3
   aero:
     fmu: aero
-    parameters: {mach: 0.1}
+    parameters: {mach: 0.1, interpolation: pchip}
   balance:
     fmu: balance
     parameters: {seed: 3}

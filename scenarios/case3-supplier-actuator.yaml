@@ -45,7 +45,11 @@
 #
 # w_aero0 / tau_dist0 / w_tare: what the captive hold before release tells
 # the controller (balance reading minus the believed weight; link-drag joint
-# efforts; wind-off reading), from `python -m components.controller.captive`.
+# efforts; wind-off reading), from
+# `python -m components.controller.captive --interpolation pchip`.
+#
+# Aerodynamic tables, load observer and link drag model as in
+# case3-realistic.yaml.
 #
 # Components are listed so that the master steps them controller -> act1..act6
 # -> plant -> aero -> balance -> freeflight (see `cosim validate`): the
@@ -69,10 +73,11 @@ components:
       gravity: 9.81
       mach: 0.2
       enable_aero: true
+      interpolation: pchip
       substep: 1.0e-3
   aero:
     fmu: aero
-    parameters: {mach: 0.2}
+    parameters: {mach: 0.2, interpolation: pchip}
   balance:
     fmu: balance
     parameters: {seed: 3}
@@ -115,14 +120,17 @@ components:
       law: 1
       store_mass_model: 5.5
       base_z: 0.0
-      aero_filter_hz: 30.0
+      aero_filter_hz: 50.0
+      load_observer: 2
+      link_drag_model: 1.0
+      mach: 0.2
       disturbance_filter_hz: 100.0
       friction_model: 0.8
       actuator_lag: true
       balance_model: true
       drive_substeps: 2
       acceleration_extrapolation: true
-      w_aero0: [-23.27069944, 133.9385545, -185.1787382, -0.7544744312, -28.81761187, -21.69646633]
+      w_aero0: [-23.29225476, 135.3429288, -185.5601876, -0.8737949115, -28.8156334, -22.07529911]
       w_tare: [24.525, -1.501723137e-15, -42.47854606, 0.0, 0.0, 0.0]
       tau_dist0: [-1672.097359, -1187.284454, 0.0, -14.19372835, 67.54469553, 0.0]
 connections:

@@ -16,7 +16,7 @@ from components.aero.attitude import (
     rotation_from_quaternion,
 )
 from components.aero.core import AeroCore, FlowConditions, shift_moment_reference
-from components.aero.tables import ALPHA_PARITY, COEFFICIENTS, DEFAULT_TABLE_PATH, CoefficientTable
+from components.aero.tables import ALPHA_PARITY, BETA_PARITY, COEFFICIENTS, DEFAULT_TABLE_PATH, CoefficientTable
 
 DEG = math.pi / 180.0
 SREF, LREF = 0.007854, 0.1
@@ -239,3 +239,114 @@ def test_link_drag_follows_eq_4_9():
     expected = 0.08 * math.cos(yaw) * math.cos(pitch) + 0.12 * math.sin(-yaw) + 0.12 * math.cos(yaw) * math.sin(pitch)
     assert core.link4_projected_area(yaw, pitch) == pytest.approx(expected, rel=1e-15)
     assert not core.link_drag(0.0, 0.0, -0.3)[0].any()
+
+
+# --- PCHIP interpolation ----------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def smooth() -> CoefficientTable:
+    return CoefficientTable.from_csv(interpolation="pchip").mirrored_in_alpha()
+
+
+def sequential_pchip(table: CoefficientTable, mach: float, alpha: float, beta: float) -> np.ndarray:
+    """scipy's PchipInterpolator along beta, then alpha, then Mach (RegularGridInterpolator's order)."""
+    from scipy.interpolate import PchipInterpolator
+
+    along_beta = PchipInterpolator(table.beta, table.values, axis=2)(beta)
+    along_alpha = PchipInterpolator(table.alpha, along_beta, axis=1)(alpha)
+    return PchipInterpolator(table.mach, along_alpha, axis=0)(mach)
+
+
+def test_pchip_is_exact_at_every_node():
+    table = CoefficientTable.from_csv(interpolation="pchip")
+    for row in raw_rows():
+        values, clamped = table.interpolate(row["mach"], row["alpha_deg"] * DEG, row["beta_deg"] * DEG)
+        assert clamped == (0, 0, 0)
+        assert values.tolist() == [row[c] for c in COEFFICIENTS]
+
+
+def test_pchip_matches_scipy_between_nodes(smooth):
+    rng = np.random.default_rng(11)
+    points = np.column_stack([rng.uniform(0.1, 0.3, 100), rng.uniform(-40, 40, 100) * DEG,
+                              rng.uniform(-40, 40, 100) * DEG])
+    for point in points:
+        np.testing.assert_allclose(smooth.interpolate(*point)[0], sequential_pchip(smooth, *point), rtol=0, atol=1e-12)
+
+
+def one_sided_slopes(table: CoefficientTable, axis: int, at: tuple[float, float, float], h: float) -> tuple:
+    """Slopes of the coefficients just below and just above ``at`` along ``axis``."""
+    step = np.zeros(3)
+    step[axis] = h
+    point = np.array(at)
+    centre = table.interpolate(*point)[0]
+    below = (centre - table.interpolate(*(point - step))[0]) / h
+    above = (table.interpolate(*(point + step))[0] - centre) / h
+    return below, above
+
+
+# Along Mach everywhere, along alpha at Mach nodes, along beta at alpha and Mach nodes: elsewhere
+# a kink remains where a later stage's secant changes sign (tables.py).
+@pytest.mark.parametrize("axis, node", [(1, (0.2, 20 * DEG, -15 * DEG)), (2, (0.2, 15 * DEG, -10 * DEG)),
+                                        (0, (0.2, 17 * DEG, 25 * DEG)), (1, (0.15, -10 * DEG, 7 * DEG))])
+def test_pchip_slopes_are_continuous_across_a_node_where_linear_ones_jump(smooth, table, axis, node):
+    h = 1e-6 if axis == 0 else 1e-6 * DEG
+    below, above = one_sided_slopes(smooth, axis, node, h)
+    scale = np.abs(below).max()
+    assert np.abs(above - below).max() < 1e-4 * scale
+    below, above = one_sided_slopes(table.mirrored_in_alpha(), axis, node, h)
+    assert np.abs(above - below).max() > 1e-2 * scale
+
+
+def test_pchip_keeps_the_mirror_symmetries(smooth):
+    alpha_parity = np.array([ALPHA_PARITY[c] for c in COEFFICIENTS])
+    beta_parity = np.array([BETA_PARITY[c] for c in COEFFICIENTS])
+    # The printed beta columns are mirror images to their print resolution only.
+    beta_asymmetry = np.abs(smooth.values[:, :, ::-1] - beta_parity * smooth.values).max(axis=(0, 1, 2))
+    rng = np.random.default_rng(3)
+    for mach, alpha, beta in zip(rng.uniform(0.1, 0.3, 30), rng.uniform(15, 40, 30) * DEG,
+                                 rng.uniform(-40, 40, 30) * DEG):
+        c = smooth.interpolate(mach, alpha, beta)[0]
+        # Exact in alpha where the slopes do not reach the printed -5 deg row (which is kept as printed).
+        np.testing.assert_allclose(smooth.interpolate(mach, -alpha, beta)[0], alpha_parity * c, rtol=1e-12,
+                                   atol=1e-12)
+        assert np.all(np.abs(smooth.interpolate(mach, alpha, -beta)[0] - beta_parity * c) <= beta_asymmetry + 1e-12)
+
+
+def test_pchip_stays_within_its_cell_and_is_monotone_between_monotone_nodes(smooth):
+    rng = np.random.default_rng(5)
+    grid = (smooth.mach, smooth.alpha, smooth.beta)
+    for point in np.column_stack([rng.uniform(0.1, 0.3, 60), rng.uniform(-40, 40, 60) * DEG,
+                                  rng.uniform(-40, 40, 60) * DEG]):
+        cell = [np.searchsorted(g, x) for g, x in zip(grid, point)]
+        corners = smooth.values[cell[0] - 1:cell[0] + 1, cell[1] - 1:cell[1] + 1, cell[2] - 1:cell[2] + 1]
+        c = smooth.interpolate(*point)[0]
+        assert np.all(c >= corners.min(axis=(0, 1, 2)) - 1e-12) and np.all(c <= corners.max(axis=(0, 1, 2)) + 1e-12)
+    # Along alpha at a (Mach, beta) node, wherever three successive nodes rise (or fall), so does PCHIP.
+    j_cn = COEFFICIENTS.index("CN")
+    line = smooth.values[1, :, 6, j_cn]  # Mach 0.2, beta 20 deg
+    alphas = np.linspace(smooth.alpha[0], smooth.alpha[-1], 1601)
+    curve = np.array([smooth.interpolate(0.2, a, 20 * DEG)[0][j_cn] for a in alphas])
+    for j in range(len(line) - 1):
+        inside = (alphas >= smooth.alpha[j]) & (alphas <= smooth.alpha[j + 1])
+        steps = np.diff(curve[inside])
+        if line[j + 1] > line[j]:
+            assert np.all(steps >= -1e-12)
+        elif line[j + 1] < line[j]:
+            assert np.all(steps <= 1e-12)
+
+
+def test_unknown_interpolation_is_refused():
+    with pytest.raises(ValueError, match="interpolation"):
+        CoefficientTable.from_csv(interpolation="cubic")
+
+
+def test_aero_core_with_pchip_tables_is_exact_at_a_node_and_smooth_between():
+    linear = AeroCore(flow=FlowConditions(mach=0.2), use_store_velocity=False)
+    smooth_core = AeroCore(CoefficientTable.from_csv(interpolation="pchip"), flow=FlowConditions(mach=0.2),
+                           use_store_velocity=False)
+    at_node = (0, 0, 0, 0.0, 20 * DEG, 0)
+    np.testing.assert_allclose(smooth_core.compute_pose(at_node, (0, 0, 0)).wrench,
+                               linear.compute_pose(at_node, (0, 0, 0)).wrench, rtol=1e-13)
+    between = (0, 0, 0, 0.0, 22 * DEG, 0)
+    difference = smooth_core.compute_pose(between, (0, 0, 0)).wrench - linear.compute_pose(between, (0, 0, 0)).wrench
+    assert 1e-4 < np.abs(difference).max() < 0.1 * np.abs(linear.compute_pose(between, (0, 0, 0)).wrench).max()

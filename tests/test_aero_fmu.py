@@ -66,6 +66,23 @@ def test_slave_outputs_follow_inputs_without_a_step():
     assert slave.get_real([vr["alpha"]])[0] > 40 * DEG
 
 
+def test_slave_interpolates_the_tables_as_asked():
+    from components.aero.tables import CoefficientTable
+
+    slave = MssAero(instance_name="pchip")
+    vr = {v.name: v.value_reference for v in slave.vars.values()}
+    slave.set_real([vr["mach"]], [0.2])
+    slave.set_string([vr["interpolation"]], ["pchip"])
+    slave.exit_initialization_mode()
+    names = [f"pose[{i}]" for i in range(1, 7)] + [f"vel[{i}]" for i in range(1, 7)]
+    slave.set_real([vr[n] for n in names], POSE + VEL)
+    got = slave.get_real([vr[f"f_store[{i}]"] for i in range(1, 7)])
+    core = AeroCore(CoefficientTable.from_csv(interpolation="pchip"), flow=FlowConditions(mach=0.2))
+    np.testing.assert_allclose(got, core.compute_pose(POSE, VEL).wrench, rtol=1e-14, atol=1e-14)
+    linear = AeroCore(flow=FlowConditions(mach=0.2)).compute_pose(POSE, VEL).wrench
+    assert np.abs(np.array(got) - linear).max() > 1e-3
+
+
 @pytest.fixture(scope="module")
 def built_fmu(tmp_path_factory) -> Path:
     from pythonfmu.builder import FmuBuilder

@@ -23,7 +23,16 @@ from components.controller.captive import captive_estimates, weigh_with_tare
 from components.controller.core import (
     TABLE_4_7, ForceController, FreeFlightLaw, FreeFlightSettings, ThesisForceLaw, WrenchProfile,
 )
-from components.controller.filters import AlphaBetaTracker, CriticalLowPass, DiscretePid, PidGains
+from components.controller.filters import (
+    AlphaBetaGammaTracker,
+    AlphaBetaTracker,
+    CriticalLowPass,
+    DiscretePid,
+    PidGains,
+)
+from components.controller.link_drag import LinkDragModel
+from components.controller.load_observer import BalanceLoadObserver
+from components.balance.core import BalanceCore, BalanceParameters
 from components.controller.mechanism import MssMechanism
 from components.controller.stability import (
     free_flight_load_loop, thesis_continuous_poles, thesis_sampled_loop,
@@ -234,9 +243,17 @@ def test_wrench_profile_holds_the_weight_before_release_and_adds_the_ejector_pul
     assert not profile.released(0.0999) and profile.released(0.1)
 
 
-def test_controller_state_round_trip_replays_bit_for_bit(arm, q3):
+@pytest.mark.parametrize("variant", ["tracker", "observer and link drag", "third-order tracker"])
+def test_controller_state_round_trip_replays_bit_for_bit(arm, q3, variant):
     mech = MssMechanism(arm)
-    controller = ForceController(mech, FreeFlightLaw(mech, FreeFlightSettings(), 1e-3), WrenchProfile())
+    settings = FreeFlightSettings()
+    if variant != "tracker":
+        settings = FreeFlightSettings(drive_substeps=2, aero_tracker_order=3 if variant == "third-order tracker" else 2)
+    extras = {}
+    if variant == "observer and link drag":
+        extras = dict(load_observer=BalanceLoadObserver(BalanceParameters.default(), 1e-3, 2, 50.0),
+                      disturbance_model=LinkDragModel(ArmModel(), 0.2))
+    controller = ForceController(mech, FreeFlightLaw(mech, settings, 1e-3, **extras), WrenchProfile())
     inputs = [(q3 + 1e-4 * k, np.full(6, 0.01 * k), np.full(6, 0.1 * k)) for k in range(6)]
     for q, qd, w in inputs[:3]:
         controller.step(0.0, q, qd, w, np.zeros(6))
@@ -258,6 +275,81 @@ def test_alpha_beta_tracker_follows_a_ramp_without_lag_and_its_errors_decay_with
     theta = math.exp(-2.0 * math.pi * bandwidth * dt)
     assert errors[-1] < 1e-9
     assert errors[200] < 50.0 * 200 * theta ** 200  # double pole at theta: k theta^k envelope
+
+
+def test_alpha_beta_gamma_tracker_follows_a_parabola_that_the_alpha_beta_tracker_lags():
+    dt, bandwidth, curvature = 1e-3, 30.0, 80.0  # N/s^2
+    load = lambda k: 3.0 + 50.0 * k * dt + 0.5 * curvature * (k * dt) ** 2  # noqa: E731
+    second, third = AlphaBetaTracker(1, dt, bandwidth), AlphaBetaGammaTracker(1, dt, bandwidth)
+    for tracker in (second, third):
+        tracker.reset(np.array([load(0)]))
+    for k in range(1, 600):
+        second.update(np.array([load(k)]))
+        third.update(np.array([load(k)]))
+    assert third.predict(1.0)[0] == pytest.approx(load(600), abs=1e-9)
+    # Steady lag of the second-order tracker's one-step prediction on a parabola: f'' dt^2 / beta
+    # (the fixed point of its error recursion), about f'' / (2 pi bandwidth)^2.
+    lag = curvature * dt * dt / second.beta
+    assert load(600) - second.predict(1.0)[0] == pytest.approx(lag, rel=1e-6)
+    assert lag == pytest.approx(curvature / (2.0 * math.pi * bandwidth) ** 2, rel=0.25)
+
+
+def test_link_drag_model_gives_the_captive_link_drag_efforts_and_follows_the_pose(arm):
+    model = LinkDragModel(ArmModel(), 0.2)
+    q = inverse_kinematics(arm, CASE3_POSE)
+    captive = captive_estimates(CASE3_POSE, 0.2, 5.0, 5.0)  # RNEA with and without the drag forces
+    np.testing.assert_allclose(model.efforts(q), captive.joint_disturbance, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(LinkDragModel(ArmModel(), 0.2, 0.8).efforts(q), 0.8 * model.efforts(q), rtol=1e-12)
+    moved = inverse_kinematics(arm, (2.0, 1.8, 0.9, 10.0 * DEG, -2.0 * DEG, 0.0))
+    np.testing.assert_allclose(model.efforts(moved), captive_estimates(
+        (2.0, 1.8, 0.9, 10.0 * DEG, -2.0 * DEG, 0.0), 0.2, 5.0, 5.0).joint_disturbance, rtol=1e-12, atol=1e-9)
+    np.testing.assert_array_equal(LinkDragModel(ArmModel(), 0.0).efforts(q), np.zeros(6))
+
+
+def test_disturbance_model_is_compensated_and_the_observer_starts_net_of_it(arm, q3):
+    """With the link drag as a model, the first demands are those of the observer started on it."""
+    drag = LinkDragModel(ArmModel(), 0.2)
+    tau_drag = drag.efforts(q3)
+    mech = lambda: MssMechanism(ArmModel())  # noqa: E731
+    observed = FreeFlightLaw(mech(), FreeFlightSettings(initial_disturbance=tuple(tau_drag)), 1e-3)
+    modelled = FreeFlightLaw(mech(), FreeFlightSettings(initial_disturbance=tuple(tau_drag)), 1e-3,
+                             disturbance_model=drag)
+    zero = np.zeros(6)
+    np.testing.assert_allclose(modelled.step(q3, zero, zero, zero, True), observed.step(q3, zero, zero, zero, True),
+                               rtol=1e-5)  # the model follows the half sample's motion
+    np.testing.assert_allclose(modelled.disturbance, 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("order", [2, 3])
+def test_balance_load_observer_is_stable(order):
+    for bandwidth in (20.0, 50.0, 100.0):
+        observer = BalanceLoadObserver(BalanceParameters.default(), 1e-3, 2, bandwidth, order)
+        closed = (np.eye(observer.state.size) - observer.gain @ observer._c) @ observer._f
+        assert max(abs(np.linalg.eigvals(closed))) < 1.0
+
+
+def test_balance_load_observer_reads_the_balance_ringing_as_ringing_not_as_load():
+    """A load ramp whose rate reverses at 50 ms, read through the (noise-free) default balance:
+    100 ms later the moment modes (39-43 Hz, 5 % damping) still ring; the tracker fed the
+    reading minus the model's response to the inertial wrench (zero here) takes the ringing for
+    load, the observer, which carries the bridges' states, follows the ramp."""
+    params = BalanceParameters.default()
+    balance = BalanceCore(params.replace(noise_std=np.zeros(6), lsb=np.zeros(6)))
+    rate = np.array([-0.5, 1.0, 2.0, 0.05, 0.8, -0.6]) * 1e3  # N/s, N m/s
+    load = lambda t: np.array([5.0, -3.0, 10.0, 0.2, -1.0, 0.5]) + rate * (min(t, 0.05) - 0.5 * max(t - 0.05, 0.0))  # noqa: E731
+    balance.reset(-load(0.0))
+    observer = BalanceLoadObserver(params, 1e-3, 2, 30.0)
+    observer.reset(balance.measured.copy(), load(0.0))
+    tracker = AlphaBetaTracker(6, 1e-3, 30.0)
+    tracker.reset(load(0.0))
+    for k in range(1, 151):
+        for i in (1, 2):  # the balance steps with the drives, each step holding its end value
+            balance.step(0.5e-3, -load((k - 1 + 0.5 * i) * 1e-3))  # sting on store: -load, store at rest
+        observer.update(np.zeros(6), balance.measured)
+        tracker.update(-balance.measured)
+    observed, tracked = np.abs(observer.level - load(0.15)), np.abs(tracker.level - load(0.15))
+    assert observed.max() < 0.06  # N, N m
+    assert np.all(tracked[4:] > 0.3) and np.all(observed[4:] < 0.15 * tracked[4:])  # My, Mz
 
 
 def test_critical_low_pass_has_unit_gain_and_holds_masked_channels():

@@ -49,6 +49,32 @@ def test_slave_reproduces_the_core_trajectory():
     assert got[2] < CASE2_POSE[2] and got[0] > 0.0  # falls and is blown downstream
 
 
+def test_slave_flies_through_the_tables_interpolated_as_asked():
+    """Case 3's start (M 0.2, pitch 30 deg, yaw -20 deg): the free flight with PCHIP tables is the
+    core's with PCHIP tables, and not the one with linear tables."""
+    from components.aero.tables import CoefficientTable
+
+    pose = [0.0, 2.0, 0.75, -20 * DEG, 30 * DEG, 0.0]
+    slave = StoreFreeFlight(instance_name="pchip")
+    vr = {v.name: v.value_reference for v in slave.vars.values()}
+    slave.set_real([vr[f"pose0[{i}]"] for i in range(1, 7)] + [vr["mach"]], pose + [0.2])
+    slave.set_string([vr["interpolation"]], ["pchip"])
+    slave.exit_initialization_mode()
+    mass = basic_finner_mass_properties(5.0)
+    cores = {kind: FreeFlightCore(mass, aero=AeroCore(CoefficientTable.from_csv(interpolation=kind),
+                                                        flow=FlowConditions(mach=0.2)))
+             for kind in ("pchip", "linear")}
+    for core in cores.values():
+        core.reset(pose, np.zeros(6))
+    for k in range(60):
+        slave.do_step(k * 1e-3, 1e-3)
+        for core in cores.values():
+            core.step(1e-3)
+    got = np.array(slave.get_real([vr[n] for n in OUTPUTS]))
+    np.testing.assert_array_equal(got, np.concatenate([cores["pchip"].pose, cores["pchip"].velocity]))
+    assert np.abs(got[:6] - cores["linear"].pose).max() > 1e-6
+
+
 def test_fmu_state_rollback_replays_bit_for_bit():
     slave, vr = case2_slave()
     for k in range(20):

@@ -70,12 +70,24 @@ def test_case3_realistic_follows_the_free_flight_within_15_mm_and_bounds_the_for
     assert run_.summary.status == "completed" and run_.summary.end_time == pytest.approx(0.12)
     r = run_.results
     assert position_error(r).max() <= 0.015
-    # Store mass weighed by the tare, demand ramps under the ramped load: what is left is the
-    # load tracker's lag where the load's rate jumps at the aerodynamic table nodes and the
-    # rotational-inertia error ringing the balance's moment channels (docs/controller.md),
-    # 1.7 N against the 0.8 N target (2.0 N with one load held over each ramp).
-    assert force_error(r)[:3].max() <= 1.8
-    assert force_error(r)[3:].max() <= 3.2
+    # Store mass weighed by the tare, demand ramps under the ramped load, PCHIP tables, the load
+    # observed with the balance's modes, the link drag modelled: Fx meets the 0.8 N target; Fy
+    # and Fz keep 1.3-1.5 N of the load estimate's lag where the load's rate turns (beta
+    # through -10 deg at 80 ms), which a faster estimate trades for the balance noise; the
+    # moments keep the rotational-inertia error ringing the balance's moment modes.
+    force = force_error(r)
+    assert force[0] <= 0.8  # N (0.67: the late link-drag kink is modelled)
+    assert force[:3].max() <= 1.6  # N (1.51 against the 0.8 N target)
+    assert force[3:].max() <= 2.8  # N m (2.60)
+
+
+def test_aero_module_and_free_flight_reference_share_the_table_interpolation():
+    """The captive store and its free-flight reference must meet the same aerodynamics."""
+    for path in sorted(SCENARIOS.glob("case*.yaml")):
+        components = load_scenario(path).components
+        kinds = {name: spec.parameters.get("interpolation", "linear") for name, spec in components.items()
+                 if spec.fmu in ("aero", "freeflight")}
+        assert len(set(kinds.values())) == 1, (path.name, kinds)
 
 
 @pytest.mark.parametrize("case", [1, 3])

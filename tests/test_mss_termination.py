@@ -130,8 +130,10 @@ def test_case3_ends_the_captive_phase_in_time_and_rests_inside_the_limits(tmp_pa
     v = np.column_stack([r[f"plant.qd[{j}]"] for j in range(1, 7)])
     assert np.all(q >= LOWER) and np.all(q <= UPPER)  # checked on every recorded row
     assert np.max(np.abs(v[-1])) < 0.01
-    # demands after the trigger are the supervisor's: the braking efforts, not the controller's
-    after = r.time > rep["trigger_time"] + 1e-9
+    # demands after the trigger are the supervisor's: the braking efforts, not the controller's. The
+    # override acts from the controller's next step on (1 ms samples): the demand it set for the sample
+    # the trigger fell in is held to that sample's end, and recorded there.
+    after = r.time > rep["trigger_time"] + 1e-3 + 1e-9
     assert np.max(np.abs(r["controller.tau[5]"][after])) <= max(rep["peak_braking_effort"][4], 1e-9) + 1e-9
     assert "captive phase ended at t=" in out
 

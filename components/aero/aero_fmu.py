@@ -74,6 +74,7 @@ class MssAero(Fmi2Slave):
         self.moment_reference_x = 0.0
         self.link3_length_offset = 0.0
         self.table_file = ""
+        self.interpolation = "linear"
         # Python lists, not numpy arrays: the getters and setters run per scalar per step
         self._pose = [0.0] * 6
         self._vel = [0.0] * 6
@@ -104,6 +105,10 @@ class MssAero(Fmi2Slave):
             "link3_length_offset", description="Exposed length of link 3 when q[3] = 0", **par))
         self.register_variable(String(
             "table_file", description="Coefficient CSV; empty: the packaged basic-finner table", **par))
+        self.register_variable(String(
+            "interpolation",
+            description="Table interpolation: linear (as the thesis) or pchip (continuous slopes, no overshoot)",
+            **par))
 
         for base, buffer, what in (("pose", self._pose, "Store pose x, y, z, yaw, pitch, roll (tunnel axes)"),
                                    ("vel", self._vel, "Store CG velocity and angular velocity (tunnel axes)"),
@@ -146,7 +151,7 @@ class MssAero(Fmi2Slave):
 
     def exit_initialization_mode(self) -> None:
         flow = FlowConditions(mach=self.mach, density=self.rho, speed_of_sound=self.speed_of_sound)
-        self._core = AeroCore(CoefficientTable.from_csv(self._table_path()), flow=flow,
+        self._core = AeroCore(CoefficientTable.from_csv(self._table_path(), self.interpolation), flow=flow,
                               moment_reference=(self.moment_reference_x, 0.0, 0.0),
                               use_store_velocity=self.use_store_velocity)
         self._dirty = True

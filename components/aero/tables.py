@@ -1,9 +1,26 @@
-"""Gridded aerodynamic coefficients over (Mach, alpha, beta) with trilinear interpolation.
+"""Gridded aerodynamic coefficients over (Mach, alpha, beta), interpolated linearly or by PCHIP.
 
 The table holds the six static coefficients of the basic finner (Missile DATCOM,
-thesis Appendix C) on the grid Mach x alpha x beta. Interpolation is linear in each
-axis, exact at the nodes, and clamps a query outside the grid to the grid's edge,
-reporting on which side of which axis it did so.
+thesis Appendix C) on the grid Mach x alpha x beta. Both interpolations are exact at
+the nodes and clamp a query outside the grid to the grid's edge, reporting on which
+side of which axis they did so:
+
+``"linear"``
+    Trilinear, as the thesis's module. The coefficients' slopes jump at every node,
+    so a store whose incidence sweeps through a node sees the rate of its load jump.
+``"pchip"``
+    Piecewise cubic Hermite (:mod:`components.aero.pchip`) along each axis in turn:
+    beta first, then alpha, then Mach, the order of
+    ``scipy.interpolate.RegularGridInterpolator(method="pchip")``, whose values it
+    reproduces. The DATCOM tables sample smooth functions of the incidence; PCHIP
+    keeps the first derivative continuous across the nodes without overshooting
+    them: every stage stays within the values at its interval's two nodes, so the
+    result lies within the range of the eight corners of the query's cell, and it
+    is monotone between monotone nodes along each axis. Its first derivative is
+    continuous along Mach everywhere inside the grid, and along alpha and beta
+    at the nodes of the later stages (Mach; alpha and Mach); elsewhere a kink
+    remains where a secant of a later stage changes sign as the query moves,
+    since the slope rule then switches to zero.
 """
 from __future__ import annotations
 
@@ -14,8 +31,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .pchip import bracket_slopes, hermite, node_slopes
+
 __all__ = [
     "COEFFICIENTS",
+    "INTERPOLATIONS",
     "ALPHA_PARITY",
     "BETA_PARITY",
     "DEFAULT_TABLE_PATH",
@@ -31,6 +51,9 @@ ALPHA_PARITY: dict[str, int] = {"CN": -1, "CM": -1, "CA": 1, "CY": 1, "CLN": 1, 
 
 #: Sign of each coefficient under beta -> -beta (mirror of the body in its x-z plane).
 BETA_PARITY: dict[str, int] = {"CN": 1, "CM": 1, "CA": 1, "CY": -1, "CLN": -1, "CLL": -1}
+
+#: Interpolation methods of :class:`CoefficientTable`.
+INTERPOLATIONS: tuple[str, ...] = ("linear", "pchip")
 
 #: The basic-finner table of thesis Appendix C, with its documented corrections.
 DEFAULT_TABLE_PATH = Path(__file__).resolve().parent / "data" / "basic_finner_datcom.csv"
@@ -61,6 +84,8 @@ class CoefficientTable:
         Strictly increasing angle-of-attack and sideslip nodes in rad, shapes (na,), (nb,).
     values : array_like
         Coefficients, shape (nm, na, nb, 6), in the order of :data:`COEFFICIENTS`.
+    interpolation : str
+        One of :data:`INTERPOLATIONS` (module docstring).
 
     Notes
     -----
@@ -69,7 +94,10 @@ class CoefficientTable:
     which excursions matter.
     """
 
-    def __init__(self, mach, alpha, beta, values) -> None:
+    def __init__(self, mach, alpha, beta, values, interpolation: str = "linear") -> None:
+        if interpolation not in INTERPOLATIONS:
+            raise ValueError(f"interpolation must be one of {INTERPOLATIONS}, got {interpolation!r}")
+        self.interpolation = interpolation
         self.mach = np.array(mach, dtype=float)
         self.alpha = np.array(alpha, dtype=float)
         self.beta = np.array(beta, dtype=float)
@@ -86,9 +114,18 @@ class CoefficientTable:
         self._grids = (self.mach.tolist(), self.alpha.tolist(), self.beta.tolist())
         # nested lists of Python floats: the scalar interpolation avoids numpy temporaries
         self._nodes = self.values.tolist()
+        self._beta_slopes = None
+        if interpolation == "pchip":
+            # d/dbeta at every node of every (Mach, alpha) line: the first stage needs no more.
+            slopes = np.empty_like(self.values)
+            for i in range(self.mach.size):
+                for j in range(self.alpha.size):
+                    for c in range(len(COEFFICIENTS)):
+                        slopes[i, j, :, c] = node_slopes(self._grids[2], self.values[i, j, :, c].tolist())
+            self._beta_slopes = slopes.tolist()
 
     @classmethod
-    def from_csv(cls, path: str | Path = DEFAULT_TABLE_PATH) -> "CoefficientTable":
+    def from_csv(cls, path: str | Path = DEFAULT_TABLE_PATH, interpolation: str = "linear") -> "CoefficientTable":
         """Read a long-format table: columns mach, alpha_deg, beta_deg and the coefficients.
 
         Lines starting with ``#`` are provenance comments. Every grid point must appear
@@ -98,6 +135,8 @@ class CoefficientTable:
         ----------
         path : str or pathlib.Path
             CSV file; defaults to the basic-finner table shipped in ``data/``.
+        interpolation : str
+            One of :data:`INTERPOLATIONS`.
 
         Returns
         -------
@@ -144,7 +183,7 @@ class CoefficientTable:
                         problems.append(f"grid point mach={m}, alpha={a} deg, beta={b} deg missing")
         if problems:
             raise TableFormatError(f"{path}: " + "; ".join(problems))
-        return cls(machs, np.deg2rad(alphas), np.deg2rad(betas), values)
+        return cls(machs, np.deg2rad(alphas), np.deg2rad(betas), values, interpolation)
 
     def mirrored_in_alpha(self) -> "CoefficientTable":
         """Extend the alpha range to negative angles with the body's mirror symmetry.
@@ -164,7 +203,7 @@ class CoefficientTable:
         alpha = np.concatenate([-self.alpha[added], self.alpha])
         values = np.concatenate([self.values[:, added] * parity, self.values], axis=1)
         order = np.argsort(alpha, kind="stable")
-        return CoefficientTable(self.mach, alpha[order], self.beta, values[:, order])
+        return CoefficientTable(self.mach, alpha[order], self.beta, values[:, order], self.interpolation)
 
     @property
     def bounds(self) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
@@ -173,7 +212,7 @@ class CoefficientTable:
 
     def interpolate(self, mach: float, alpha: float, beta: float,
                     out: np.ndarray | None = None) -> tuple[np.ndarray, tuple[int, int, int]]:
-        """Trilinear interpolation of the six coefficients, clamped to the grid.
+        """The six coefficients by the table's interpolation, clamped to the grid.
 
         Parameters
         ----------
@@ -222,6 +261,8 @@ class CoefficientTable:
         i, tm, cm = _cell(gm, mach)
         j, ta, ca = _cell(ga, alpha)
         k, tb, cb = _cell(gb, beta)
+        if self._beta_slopes is not None:
+            return self._pchip(i, tm, j, ta, k, tb), (cm, ca, cb)
         um, ua, ub = 1.0 - tm, 1.0 - ta, 1.0 - tb
         lower, upper = self._nodes[i], self._nodes[i + 1]
         l0, l1, u0, u1 = lower[j], lower[j + 1], upper[j], upper[j + 1]
@@ -233,3 +274,37 @@ class CoefficientTable:
             in zip(l0[k], l0[k + 1], l1[k], l1[k + 1], u0[k], u0[k + 1], u1[k], u1[k + 1])
         ]
         return coefficients, (cm, ca, cb)
+
+    def _pchip(self, i: int, tm: float, j: int, ta: float, k: int, tb: float) -> list[float]:
+        """PCHIP along beta, then alpha, then Mach, in the cells ``i``, ``j``, ``k`` at fractions ``t*``."""
+        gm, ga, gb = self._grids
+        h = gb[k + 1] - gb[k]
+        tb2 = tb * tb
+        tb3 = tb2 * tb
+        # Hermite basis of the beta stage (hermite() spelled out: 72 evaluations per query)
+        b0, b1 = 2.0 * tb3 - 3.0 * tb2 + 1.0, 3.0 * tb2 - 2.0 * tb3
+        s0, s1 = h * (tb3 - 2.0 * tb2 + tb), h * (tb3 - tb2)
+        # The PCHIP slopes at an interval's nodes need the nodes next to them too.
+        j_lo, j_hi = max(j - 1, 0), min(j + 2, len(ga) - 1)
+        i_lo, i_hi = max(i - 1, 0), min(i + 2, len(gm) - 1)
+        xa, xm = ga[j_lo:j_hi + 1], gm[i_lo:i_hi + 1]
+        ja, im = j - j_lo, i - i_lo
+        ha, hm = ga[j + 1] - ga[j], gm[i + 1] - gm[i]
+        along_mach: list[list[float]] = []
+        for ii in range(i_lo, i_hi + 1):
+            nodes, slopes = self._nodes[ii], self._beta_slopes[ii]
+            along_alpha = [
+                [y0 * b0 + y1 * b1 + (d0 * s0 + d1 * s1)
+                 for y0, y1, d0, d1 in zip(nodes[jj][k], nodes[jj][k + 1], slopes[jj][k], slopes[jj][k + 1])]
+                for jj in range(j_lo, j_hi + 1)
+            ]
+            row = []
+            for values in zip(*along_alpha):
+                d0, d1 = bracket_slopes(xa, values, ja)
+                row.append(hermite(ta, ha, values[ja], values[ja + 1], d0, d1))
+            along_mach.append(row)
+        coefficients = []
+        for values in zip(*along_mach):
+            d0, d1 = bracket_slopes(xm, values, im)
+            coefficients.append(hermite(tm, hm, values[im], values[im + 1], d0, d1))
+        return coefficients

@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from components.aero.core import AeroCore, FlowConditions
+from components.aero.tables import CoefficientTable
 from components.common.tunnel import MSS_BASE_POSITION
 from components.plant.kinematics import inverse_kinematics
 from components.plant.model import ArmModel
@@ -58,7 +59,7 @@ class CaptiveEstimates:
 
 
 def captive_estimates(pose: Sequence[float], mach: float, store_mass: float, believed_mass: float,
-                      base_z: float = 0.0) -> CaptiveEstimates:
+                      base_z: float = 0.0, interpolation: str = "linear") -> CaptiveEstimates:
     """Captive balance reading, initial load estimate and link-drag efforts at a pose.
 
     Parameters
@@ -73,6 +74,9 @@ def captive_estimates(pose: Sequence[float], mach: float, store_mass: float, bel
         Store mass the controller believes (kg).
     base_z
         Height of the mechanism origin above the floor (m).
+    interpolation
+        Interpolation of the aerodynamic tables, as the aero module's
+        (:data:`components.aero.tables.INTERPOLATIONS`).
 
     Returns
     -------
@@ -87,7 +91,7 @@ def captive_estimates(pose: Sequence[float], mach: float, store_mass: float, bel
     aero_wrench = np.zeros(6)
     drag3 = drag4 = np.zeros(3)
     if mach > 0.0:
-        aero = AeroCore(flow=FlowConditions(mach=mach))
+        aero = AeroCore(CoefficientTable.from_csv(interpolation=interpolation), flow=FlowConditions(mach=mach))
         aero_wrench = aero.compute(placement.rotation, np.zeros(3)).wrench.copy()
         top = arm.frame_placement(q, "link3_top").translation[2]
         drag3, drag4 = aero.link_drag(pose[3], pose[4], max(top, 0.0))
@@ -144,9 +148,14 @@ THESIS_CASES = {
 
 
 def _main() -> None:
+    import argparse
+
+    parser = argparse.ArgumentParser(description="Captive estimates of the wind-on thesis cases")
+    parser.add_argument("--interpolation", default="linear", help="aerodynamic table interpolation (linear, pchip)")
+    interpolation = parser.parse_args().interpolation
     for name, case in THESIS_CASES.items():
-        estimates = captive_estimates(believed_mass=1.1 * case["store_mass"], **case)
-        print(f"{name} (controller believes 1.1 x {case['store_mass']} kg):")
+        estimates = captive_estimates(believed_mass=1.1 * case["store_mass"], interpolation=interpolation, **case)
+        print(f"{name} (controller believes 1.1 x {case['store_mass']} kg, {interpolation} tables):")
         print(f"  w_aero0: [{', '.join(f'{x:.6g}' for x in estimates.aero_load)}]")
         print(f"  tau_dist0: [{', '.join(f'{x:.6g}' for x in estimates.joint_disturbance)}]")
         print(f"  w_tare: [{', '.join(f'{x:.10g}' for x in estimates.tare)}]")

@@ -56,6 +56,8 @@ from components.controller.core import (
     WrenchProfile,
 )
 from components.controller.filters import PidGains
+from components.controller.link_drag import LinkDragModel
+from components.controller.load_observer import BalanceLoadObserver
 from components.controller.mechanism import MssMechanism
 from components.plant.friction import DEFAULT_FRICTION, FrictionParameters
 from components.plant.model import ArmModel
@@ -90,7 +92,7 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
         "store_mass_model": "kg", "base_z": "m", "release_time": "s",
         "ejector_force": "N", "ejector_start": "s", "ejector_duration": "s",
         "derivative_time": "s", "aero_filter_hz": "Hz", "disturbance_filter_hz": "Hz", "hold_hz": "Hz",
-        "friction_model": "1", "lag_compensation": "1",
+        "friction_model": "1", "link_drag_model": "1", "mach": "1", "lag_compensation": "1",
         **_units("kp", ("1",) * 6), **_units("ki", ("1/s",) * 6), **_units("kd", ("s",) * 6),
         **_units("actuator_bandwidth_hz", ("Hz",) * 6),
         **_units("balance_wn", ("rad/s",) * 6), **_units("balance_zeta", ("1",) * 6),
@@ -120,6 +122,8 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
         self.disturbance_filter_hz = defaults.disturbance_filter_hz
         self.hold_hz = defaults.hold_hz
         self.friction_model = 0.0
+        self.link_drag_model = 0.0
+        self.mach = 0.0
         self.actuator_lag = False
         self.lag_compensation = defaults.lag_compensation
         self.balance_model = False
@@ -127,6 +131,16 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
         self.drive_substeps = defaults.drive_substeps
         self.acceleration_extrapolation = defaults.extrapolate_acceleration
         self.register_variable(Integer("law", **fixed, description="0: thesis PID law (Chapter IV); 1: virtual free-flight law"))
+        self.aero_tracker_order = defaults.aero_tracker_order
+        self.load_observer = 0
+        self.register_variable(Integer("load_observer", **fixed,
+                                       description="Free-flight law: 0 load tracker on the balance model's "
+                                                   "residual; 2 or 3 Kalman observer of the load (level and rate, "
+                                                   "or also curvature) and the balance's modes, bandwidth "
+                                                   "aero_filter_hz"))
+        self.register_variable(Integer("aero_tracker_order", **fixed,
+                                       description="Free-flight law: load tracker order, 2 level and rate "
+                                                   "(alpha-beta), 3 also curvature (alpha-beta-gamma)"))
         self.register_variable(Integer("drive_substeps", **fixed,
                                        description="Free-flight law: actuator steps per controller sample; above 1 "
                                                    "the demand is a ramp (tau + tau_rate * s)"))
@@ -143,6 +157,9 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
             ("disturbance_filter_hz", "Free-flight law: corner of the joint disturbance observer"),
             ("hold_hz", "Free-flight law: natural frequency of the joint hold before release"),
             ("friction_model", "Free-flight law: believed joint friction as a fraction of the plant's default friction"),
+            ("link_drag_model", "Free-flight law: believed drag on links 3 and 4 as a fraction of the aerodynamic "
+                                "module's (0: none, left to the disturbance observer)"),
+            ("mach", "Free-flight law: tunnel Mach number at sea level, for the link drag model"),
             ("lag_compensation", "Free-flight law: 0 none, 1 dead-beat inversion of the believed actuator lag"),
         ):
             self.register_variable(Real(name, **fixed, description=text))
@@ -282,8 +299,17 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
             settings = self._settings()
             if not compensate_lag:
                 settings = replace(settings, lag_compensation=0.0)
+            drag = None
+            if float(self.link_drag_model) > 0.0 and float(self.mach) > 0.0:
+                drag = LinkDragModel(ArmModel(store, base_position=base), float(self.mach),
+                                     float(self.link_drag_model))
+            observer = None
+            if int(self.load_observer):
+                believed = _DEFAULT_BALANCE.replace(wn=self._balance_wn.copy(), zeta=self._balance_zeta.copy())
+                observer = BalanceLoadObserver(believed, dt, int(self.drive_substeps), float(self.aero_filter_hz),
+                                               int(self.load_observer))
             law = FreeFlightLaw(mechanism, settings, dt, [joint_sizing(j).geometry for j in range(1, 7)],
-                                self._balance())
+                                self._balance(), drag, observer)
         else:
             raise ValueError(f"law must be {LAW_THESIS} (thesis) or {LAW_FREE_FLIGHT} (free flight), got {law_kind}")
         profile = WrenchProfile(float(self.release_time), float(self.ejector_force),
@@ -305,7 +331,7 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
             hold_hz=float(self.hold_hz), friction=friction, actuator_bandwidth_hz=bandwidth,
             lag_compensation=float(self.lag_compensation), initial_load=tuple(float(x) for x in initial_load),
             initial_disturbance=tuple(float(x) for x in self._tau_dist0), midpoint=bool(self.midpoint),
-            drive_substeps=int(self.drive_substeps),
+            drive_substeps=int(self.drive_substeps), aero_tracker_order=int(self.aero_tracker_order),
             extrapolate_acceleration=bool(self.acceleration_extrapolation))
 
     def _balance(self) -> BalanceCore | None:

@@ -73,7 +73,7 @@ import numpy as np
 from components.plant.friction import FrictionParameters
 
 from .actuator_model import ActuatorLagModel
-from .filters import AlphaBetaTracker, CriticalLowPass, DiscretePid, PidGains
+from .filters import AlphaBetaGammaTracker, AlphaBetaTracker, CriticalLowPass, DiscretePid, PidGains
 from .mechanism import Mechanism
 
 __all__ = [
@@ -296,6 +296,10 @@ class FreeFlightSettings:
         instant, extrapolated from the mean accelerations of the last two
         samples, instead of the mean of the last one (whose error is half a
         sample of jerk: for a fast arm the largest error of the load estimate).
+    aero_tracker_order : int
+        2: the load tracker follows a level and its rate (alpha-beta), lagging
+        a curving load by about ``f'' / (2 pi aero_filter_hz)**2``; 3: also its
+        curvature (alpha-beta-gamma), no lag on a parabola.
     """
 
     aero_filter_hz: float = 50.0
@@ -311,12 +315,15 @@ class FreeFlightSettings:
     midpoint: bool = True
     drive_substeps: int = 1
     extrapolate_acceleration: bool = False
+    aero_tracker_order: int = 2
 
     def __post_init__(self) -> None:
         problems = []
         for name in ("aero_filter_hz", "disturbance_filter_hz", "hold_hz", "friction_velocity"):
             if not getattr(self, name) > 0.0:
                 problems.append(f"{name} must be positive, got {getattr(self, name)}")
+        if self.aero_tracker_order not in (2, 3):
+            problems.append(f"aero_tracker_order must be 2 or 3, got {self.aero_tracker_order}")
         if self.drive_substeps < 1:
             problems.append(f"drive_substeps must be at least 1, got {self.drive_substeps}")
         if not 0.0 <= self.lag_compensation <= 1.0:
@@ -345,6 +352,17 @@ class FreeFlightLaw:
         inertial wrench passes through it before the reading is subtracted, so
         that the sensor's own response (the store ringing on the balance) does
         not enter the load estimate. None: the sensor reads instantly.
+    disturbance_model : object, optional
+        Known joint-effort disturbances as a function of the joint positions:
+        ``efforts(q) -> array`` (e.g. the link drag,
+        :class:`components.controller.link_drag.LinkDragModel`). Compensated
+        like the friction model; the disturbance observer learns what it
+        misses, and its start value (``initial_disturbance``, which holds the
+        modelled disturbance too) is taken net of the model.
+    load_observer : BalanceLoadObserver, optional
+        Estimates the load together with the sensor's states from the reading
+        and the inertial wrench (:mod:`components.controller.load_observer`),
+        in place of the tracker fed through ``sensor_model``.
 
     Attributes
     ----------
@@ -357,17 +375,24 @@ class FreeFlightLaw:
     """
 
     def __init__(self, mechanism: Mechanism, settings: FreeFlightSettings, dt: float,
-                 actuator_geometries: Sequence | None = None, sensor_model=None) -> None:
+                 actuator_geometries: Sequence | None = None, sensor_model=None,
+                 disturbance_model=None, load_observer=None) -> None:
         n = mechanism.n
         self.sensor_model = sensor_model
+        self.disturbance_model = disturbance_model
         self.mechanism = mechanism
         self.settings = settings
         self.dt = float(dt)
-        self.aero = AlphaBetaTracker(n, dt, settings.aero_filter_hz)
+        tracker = AlphaBetaGammaTracker if settings.aero_tracker_order == 3 else AlphaBetaTracker
+        self.aero = tracker(n, dt, settings.aero_filter_hz)
         initial = np.zeros(n) if settings.initial_load is None else np.asarray(settings.initial_load, dtype=float)
         if initial.shape != (n,):
             raise ValueError(f"initial_load needs {n} values, got {initial.shape}")
         self.aero.reset(initial)
+        self.load_observer = load_observer
+        if load_observer is not None:
+            self.aero = load_observer
+            load_observer.level[:] = initial
         self.load_estimate = initial.copy()
         self.observer = CriticalLowPass(n, dt, settings.disturbance_filter_hz)
         if settings.initial_disturbance is not None:
@@ -418,7 +443,8 @@ class FreeFlightLaw:
         """Snapshot of everything :meth:`step` changes (copies)."""
         state = {name: getattr(self, name).copy() for name in self._ARRAYS}
         state.update(
-            aero=(self.aero.level.copy(), self.aero.rate.copy()),
+            aero=(self.load_observer.get_state() if self.load_observer is not None else
+                  (self.aero.level.copy(), self.aero.rate.copy(), getattr(self.aero, "curvature", self._zero).copy())),
             observer=(self.observer.first.copy(), self.observer.output.copy()),
             drive=self.lag.drive.copy(),
             qd_prev=None if self._qd_prev is None else self._qd_prev.copy(),
@@ -432,7 +458,12 @@ class FreeFlightLaw:
         """Restore a snapshot of :meth:`get_state` (the snapshot stays reusable)."""
         for name in self._ARRAYS:
             getattr(self, name)[:] = state[name]
-        self.aero.level[:], self.aero.rate[:] = state["aero"]
+        if self.load_observer is not None:
+            self.load_observer.set_state(state["aero"])
+        else:
+            self.aero.level[:], self.aero.rate[:] = state["aero"][:2]
+            if hasattr(self.aero, "curvature"):
+                self.aero.curvature[:] = state["aero"][2]
         self.observer.first[:], self.observer.output[:] = state["observer"]
         self.lag.drive[:] = state["drive"]
         self._qd_prev = None if state["qd_prev"] is None else state["qd_prev"].copy()
@@ -453,12 +484,17 @@ class FreeFlightLaw:
         q = np.asarray(q, dtype=float)
         qd = np.asarray(qd, dtype=float)
         if self._qd_prev is None:
-            if self.sensor_model is not None:
+            if self.load_observer is not None:
+                self.load_observer.reset(w, self.aero.level.copy())
+            elif self.sensor_model is not None:
                 # Start the model where the sensor is, offset by the known load: both then
                 # ring alike and the difference is the load alone.
                 self.sensor_model.reset(w + self.aero.level)
                 self._inertial_prev[:] = w + self.aero.level
                 self._inertial_valid = True
+            if self.disturbance_model is not None and self.settings.initial_disturbance is not None:
+                # The captive knowledge holds the modelled disturbance too.
+                self.observer.reset(self.observer.output - self.disturbance_model.efforts(q))
             self._q_hold = q.copy()
             self._q_prev[:] = q
             self._qd_prev = qd.copy()
@@ -478,6 +514,8 @@ class FreeFlightLaw:
         effort = self.mechanism.inverse_dynamics(q, qd, qdd, self.load_estimate)
         self._friction_next[:] = self.friction_effort(qd if self.settings.midpoint else qd + 0.5 * dt * qdd)
         effort -= self._friction_next + self.disturbance
+        if self.disturbance_model is not None:
+            effort -= self.disturbance_model.efforts(q if self.settings.midpoint else q + 0.5 * dt * qd)
         demand = self.lag.demand_for(effort, q, self.settings.lag_compensation)
         self.delivered[:] = self.lag.advance(demand, q)
         return demand
@@ -500,6 +538,8 @@ class FreeFlightLaw:
         start = mech.inverse_dynamics(q, qd, qdd0, load0)
         friction0 = self.friction_effort(qd)
         start -= friction0 + self.disturbance
+        if self.disturbance_model is not None:
+            start -= self.disturbance_model.efforts(q)
         # End state: one Heun step on the reference accelerations.
         q1 = q + dt * qd + 0.5 * dt * dt * qdd0
         qd1 = qd + dt * qdd0
@@ -510,6 +550,8 @@ class FreeFlightLaw:
         end = mech.inverse_dynamics(q1, qd1, qdd1, load1)
         friction1 = self.friction_effort(qd1)
         end -= friction1 + self.disturbance
+        if self.disturbance_model is not None:
+            end -= self.disturbance_model.efforts(q1)
         self._friction_next[:] = 0.5 * (friction0 + friction1)
         demand, rate = self.lag.ramp_demand_for(start, (end - start) / dt, q, self.settings.lag_compensation)
         self.demand_rate[:] = rate
@@ -529,15 +571,21 @@ class FreeFlightLaw:
             self._qdd_mean_valid = True
         mech.update(q, qd, end_qdd)
         inertial = mech.inertial_wrench()
-        if self.sensor_model is not None:
-            inertial = self._sense(inertial)
-        measured_load = inertial - w
-        self.aero.update(measured_load)
+        if self.load_observer is not None:
+            measured_load = self.load_observer.update(inertial, w).copy()
+        else:
+            if self.sensor_model is not None:
+                inertial = self._sense(inertial)
+            measured_load = inertial - w
+            self.aero.update(measured_load)
+        q_taken = 0.5 * (q + self._q_prev) if self.settings.midpoint else q
         if self.settings.midpoint:
-            effort_taken = mech.inverse_dynamics(0.5 * (q + self._q_prev), 0.5 * (qd + self._qd_prev), qdd, measured_load)
+            effort_taken = mech.inverse_dynamics(q_taken, 0.5 * (qd + self._qd_prev), qdd, measured_load)
         else:
             effort_taken = mech.inverse_dynamics(q, qd, qdd, measured_load)
         residual = effort_taken - self.delivered - self._friction_next
+        if self.disturbance_model is not None:
+            residual -= self.disturbance_model.efforts(q_taken)
         rest = self.settings.rest_velocity
         moving = (np.abs(qd) > rest) | (np.abs(self._qd_prev) > rest)
         self.observer.update(residual, moving)

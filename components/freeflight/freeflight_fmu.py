@@ -7,10 +7,11 @@ can roll it back.
 from __future__ import annotations
 
 import numpy as np
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real, String
 
 from components.common.fmu_state import CoreStateMixin
 from components.aero.core import SEA_LEVEL_DENSITY, SEA_LEVEL_SPEED_OF_SOUND, AeroCore, FlowConditions
+from components.aero.tables import CoefficientTable
 from components.freeflight.core import (
     STANDARD_GRAVITY,
     FreeFlightCore,
@@ -67,6 +68,7 @@ class StoreFreeFlight(CoreStateMixin, Fmi2Slave):
         self.use_store_velocity = True
         self.gravity = STANDARD_GRAVITY
         self.substep = 1e-3
+        self.interpolation = "linear"
         self._core: FreeFlightCore | None = None
         # pose and velocity of the present state as floats, read by the output getters
         self._pose_values: list[float] | None = None
@@ -92,6 +94,9 @@ class StoreFreeFlight(CoreStateMixin, Fmi2Slave):
                            ("enable_aero", "Apply the aerodynamic wrench"),
                            ("use_store_velocity", "Incidence from the store velocity relative to the air")):
             self.register_variable(Boolean(name, description=what, **par))
+        self.register_variable(String(
+            "interpolation",
+            description="Aerodynamic table interpolation, as the aero module's: linear or pchip", **par))
 
         out = dict(causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
                    initial=Fmi2Initial.exact)
@@ -117,7 +122,8 @@ class StoreFreeFlight(CoreStateMixin, Fmi2Slave):
         aero = None
         if self.enable_aero:
             flow = FlowConditions(mach=self.mach, density=self.rho, speed_of_sound=self.speed_of_sound)
-            aero = AeroCore(flow=flow, use_store_velocity=self.use_store_velocity)
+            aero = AeroCore(CoefficientTable.from_csv(interpolation=self.interpolation), flow=flow,
+                            use_store_velocity=self.use_store_velocity)
         self._core = FreeFlightCore(mass_properties, aero=aero, gravity=self.gravity, substep=self.substep)
         self._core.reset(self.pose0, self.vel0)
         self._refresh_diagnostics()
