@@ -84,7 +84,7 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
     description = ("MSS force controller: thesis Chapter IV PID law on J^T force error with RNEA "
                    "feedforward, or the virtual free-flight law (computed torque of the free store)")
 
-    model_options = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": False}
+    model_options = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
 
     dependencies = {name: [] for name in ("tau", "tau_rate", "w_des", "w_err", "f_aero_est", "released")}
 

@@ -152,6 +152,7 @@ class FmuDescription:
     tolerance: float = 1e-8  # relative tolerance of the model-exchange integrator
     has_event_mode: bool = False
     might_return_early: bool = False
+    can_serialize_state: bool = False
 
     def using(self, interface: str | None = None, tolerance: float | None = None,
               component: str | None = None) -> "FmuDescription":
@@ -191,7 +192,7 @@ class FmuDescription:
         return replace(self, interface=interface, model_identifier=me.identifier,
                        can_get_set_state=me.can_get_set_state,
                        provides_directional_derivative=me.provides_directional_derivative,
-                       tolerance=tol, by_name=self.by_name)
+                       can_serialize_state=False, tolerance=tol, by_name=self.by_name)
 
     @property
     def major(self) -> int:
@@ -435,6 +436,7 @@ def _describe(md, path: Path, digest: str, unzip_dir: Path, component: str | Non
         interface="co-simulation" if cs is not None else "model-exchange",
         has_event_mode=bool(getattr(cs, "hasEventMode", False)) if cs else False,
         might_return_early=bool(getattr(cs, "mightReturnEarlyFromDoStep", False)) if cs else False,
+        can_serialize_state=bool(getattr(iface, "canSerializeFMUstate", False)),
     )
 
 

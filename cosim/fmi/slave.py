@@ -344,6 +344,16 @@ class Slave:
         """Free a saved FMU state."""
         self._guard(self._fn("FreeFMUstate" if self.desc.major == 2 else "FreeFMUState"), self._fmu.freeFMUState, state)
 
+    def serialize_state(self) -> bytes:
+        """The present FMU state as bytes (``getFMUstate`` + ``serializeFMUstate``; ``canSerializeFMUstate``)."""
+        state = self.get_state()
+        try:
+            fn = self._fn("SerializeFMUstate" if self.desc.major == 2 else "SerializeFMUState")
+            return bytes(self._guard(fn, self._fmu.serializeFMUState if self.desc.major == 3
+                                     else self._fmu.serializeFMUstate, state))
+        finally:
+            self.free_state(state)
+
 
 def instantiate_fmi2(slave: Slave, fmu_class) -> None:
     """Load an FMI 2.0 binary as ``fmu_class`` (fmpy's FMU2Slave or FMU2Model) and instantiate it.

@@ -561,6 +561,8 @@ def linearize_component(component: Component, slave: Slave, perturbation: Pertur
     nominal = _nominals(desc)
     scale = np.array([max(abs(u), abs(nominal.get(v.name, 1.0))) for u, v in zip(u0, inputs)])
 
+    # the state at the operating point, before any experiment, for a hook that rebuilds the model from it
+    serialized = slave.serialize_state() if hook is not None and desc.can_serialize_state else None
     measured = feedthrough = None
     later: list[np.ndarray] = []  # responses to pulses at the later steps of the period
     size_notes: list[str] = []
@@ -590,7 +592,8 @@ def linearize_component(component: Component, slave: Slave, perturbation: Pertur
     if hook is not None:
         ctx = HookContext(component.name, desc.model_name, t0, h, dict(zip(in_names, u0)),
                           dict(zip(out_names, y0)), {v.name: val for v, val in component.parameters},
-                          lambda name: slave.get_value(desc.by_name[name]))
+                          lambda name: slave.get_value(desc.by_name[name]),
+                          serialized)
         step_map, sampled, continuous, consistency, fit, warnings = _from_hook(
             hook, component, ctx, measured, scale, perturbation)
         method = "analytic"

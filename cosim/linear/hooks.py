@@ -59,6 +59,10 @@ class HookContext:
         Values the scenario sets (parameters and start values).
     read : callable
         ``read(name)`` returns the current value of any variable of the FMU.
+    serialized_state : bytes or None
+        The FMU's state at the operating point, serialized by the FMU itself
+        (``fmi2SerializeFMUstate``), when it can serialize its state; a hook
+        that knows the format (its own FMU's) can rebuild the model from it.
     """
 
     component: str
@@ -69,6 +73,7 @@ class HookContext:
     outputs: Mapping[str, float]
     parameters: Mapping[str, Any]
     read: Callable[[str], Any] = field(repr=False)
+    serialized_state: bytes | None = field(default=None, repr=False)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,98 @@
+"""Exact step maps of our pythonfmu FMUs through their Python code (components.common.core_linearization)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from components.common.core_linearization import StateVector, _minimal
+from components.common.fmu_state import state_from_bytes, state_to_bytes
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@dataclasses.dataclass(frozen=True)
+class _Held:
+    x: np.ndarray
+    flag: bool
+
+
+def test_serialized_states_keep_arrays_tuples_and_dataclasses():
+    state = {"a": np.arange(6.0).reshape(2, 3), "t": (1.5, np.array([1, 2], dtype=np.int32)), "none": None,
+             "d": _Held(np.array([0.25, math.inf]), True), "nan": math.nan, "s": np.float64(2.0), "v": [True, 3]}
+    back = state_from_bytes(state_to_bytes(state))
+    assert back["a"].shape == (2, 3) and back["a"].dtype == np.float64 and np.array_equal(back["a"], state["a"])
+    assert isinstance(back["t"], tuple) and back["t"][1].dtype == np.int32
+    assert isinstance(back["d"], _Held) and back["d"].flag is True and back["d"].x[1] == math.inf
+    assert math.isnan(back["nan"]) and back["s"] == 2.0 and back["none"] is None and back["v"] == [True, 3]
+
+
+def test_state_vector_takes_the_real_numbers_and_puts_them_back():
+    template = {"arr": np.array([1.0, 2.0]), "pair": (3.0, np.array([4.0])), "mode": True, "count": 7,
+                "gone": None, "nested": [{"f": 5.0}]}
+    vec = StateVector(template)
+    assert len(vec) == 5
+    x = vec.values(template)
+    assert x.tolist() == [1.0, 2.0, 3.0, 4.0, 5.0]
+    other = vec.state(x * 10.0)
+    assert isinstance(other["pair"], tuple) and other["mode"] is True and other["count"] == 7
+    assert vec.values(other).tolist() == [10.0, 20.0, 30.0, 40.0, 50.0]
+    assert template["arr"].tolist() == [1.0, 2.0]  # the template is left alone
+
+
+def test_minimal_drops_what_the_inputs_do_not_reach_or_the_outputs_do_not_see():
+    # x0 <- u, x1 <- x0 (seen), x2 constant (eigenvalue 1, unreachable), x3 <- x0 but seen by nobody
+    A = np.array([[0.5, 0, 0, 0], [0.2, 0.9, 0, 0], [0, 0, 1.0, 0], [0.1, 0, 0, 0.3]])
+    B = np.array([[1.0], [0], [0], [0]])
+    C = np.array([[0, 1.0, 0.7, 0]])
+    D = np.zeros((1, 1))
+    Am, Bm, Cm, Dm = _minimal(A, B, C, D)
+    assert Am.shape == (2, 2) and np.array_equal(Am, A[:2, :2]) and np.array_equal(Cm, C[:, :2])
+    for f in (0.01, 0.2):  # same transfer function
+        z = np.exp(2j * np.pi * f)
+        full = C @ np.linalg.solve(z * np.eye(4) - A, B)
+        part = Cm @ np.linalg.solve(z * np.eye(2) - Am, Bm)
+        assert abs(full - part).max() < 1e-14
+
+
+@pytest.fixture(scope="module")
+def case3():
+    from cosim.linear import with_parameters
+    from cosim.scenario import load_scenario
+
+    return with_parameters(load_scenario(ROOT / "scenarios" / "case3-realistic.yaml"),
+                           {"balance": {"noise_std": 0.0, "lsb": 0.0}, "plant": {"friction": False},
+                            "controller": {"friction_model": 0.0}})
+
+
+def test_controller_step_map_matches_its_pulses_and_does_not_depend_on_the_horizon(case3):
+    from cosim.linear import Perturbation, linearize
+    from cosim.linear.hooks import hook_for
+
+    import components.controller.linearization  # noqa: F401  (registers the hook)
+
+    assert hook_for("MssForceController") is not None
+    short = linearize(case3, at=0.01, perturbation=Perturbation(horizon=16))
+    long = linearize(case3, at=0.01, perturbation=Perturbation(horizon=32))
+    ctrl = long.components["controller"]
+    assert ctrl.method == "analytic" and ctrl.step == pytest.approx(1e-3)
+    # the exact step map against the pulses of the live FMU over their first steps
+    assert ctrl.consistency < 5e-3
+    # every model in the loop is exact or exactly linear: the horizon no longer moves the poles
+    rho_short, rho_long = np.abs(short.poles).max(), np.abs(long.poles).max()
+    assert abs(rho_short - rho_long) < 1e-8
+    # the identified controller (horizon 32) agrees with it in the moment loop's crossover band
+    identified = linearize(case3, at=0.01, perturbation=Perturbation(horizon=32),
+                           hook_modules=[], use_hooks=False).components["controller"]
+    j, i = ctrl.inputs.index("w_meas[5]"), ctrl.outputs.index("tau[5]")
+
+    def gain(model, f):  # of the step map: w_k = Cw x_k + Dw u_k, x_k+1 = A x_k + B u_k
+        z = np.exp(2j * np.pi * f * model.step)
+        return (model.Cw @ np.linalg.solve(z * np.eye(model.order) - model.A, model.B) + model.Dw)[i, j]
+
+    for f in (20.0, 40.0, 80.0):
+        assert abs(gain(identified, f) / gain(ctrl, f) - 1.0) < 0.05, f
