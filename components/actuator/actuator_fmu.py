@@ -13,9 +13,10 @@ are in N and m.
 from pythonfmu import Fmi2Slave
 
 from components.actuator.slave import ActuatorSlave
+from components.common.exchange import FastExchangeMixin
 
 
-class MssActuator(ActuatorSlave, Fmi2Slave):
+class MssActuator(FastExchangeMixin, ActuatorSlave, Fmi2Slave):
     """Actuator of a revolute MSS joint: rotary drive or linear actuator."""
 
     prismatic = False

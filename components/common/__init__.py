@@ -1,12 +1,17 @@
-"""Helpers shared by the blocks: rotations, Euler angles and tunnel-frame conventions.
+"""Helpers shared by the blocks: rotations, Euler angles, tunnel-frame conventions, FMU wrapper mixins.
 
 ``components.common.rotations``
     Elementary rotations, skew matrices, z-y'-x'' Euler angles and the
     direction cosine matrix of thesis Eq. 3.1 (with its misprints corrected).
+``components.common.exchange``
+    Planned get/set of pythonfmu variables, array signals read and written
+    through their numpy arrays (a mixin for the FMU wrappers).
+``components.common.fmu_state``
+    FMU state save/restore that includes a physics core's state (a mixin).
 ``components.common.tunnel``
     The tunnel axes, the mechanism origin and workspace, the store attitude
     angles (yaw, pitch, roll) used by scenarios, and the flow angles of the
     store.
 
-Only numpy is needed; importing this package imports nothing.
+Only numpy is needed (and pythonfmu for the mixins); importing this package imports nothing.
 """

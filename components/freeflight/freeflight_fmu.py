@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real, String
 
+from components.common.exchange import FastExchangeMixin
 from components.common.fmu_state import CoreStateMixin
 from components.aero.core import SEA_LEVEL_DENSITY, SEA_LEVEL_SPEED_OF_SOUND, AeroCore, FlowConditions
 from components.aero.tables import CoefficientTable
@@ -23,7 +24,7 @@ _OUTPUTS = [f"pose[{i}]" for i in range(1, 7)] + [f"vel[{i}]" for i in range(1, 
 _DIAGNOSTICS = ["alpha", "beta", "out_of_table"]
 
 
-class StoreFreeFlight(CoreStateMixin, Fmi2Slave):
+class StoreFreeFlight(FastExchangeMixin, CoreStateMixin, Fmi2Slave):
     """The basic-finner store flying freely in the tunnel flow (reference truth).
 
     Pose and velocity follow :mod:`components.aero.attitude`: ``pose`` = CG position
@@ -70,18 +71,14 @@ class StoreFreeFlight(CoreStateMixin, Fmi2Slave):
         self.substep = 1e-3
         self.interpolation = "linear"
         self._core: FreeFlightCore | None = None
-        # pose and velocity of the present state as floats, read by the output getters
-        self._pose_values: list[float] | None = None
-        self._velocity_values: list[float] | None = None
+        # pose and velocity of the present state, read by the outputs
+        self._pose_values: np.ndarray | None = None
+        self._velocity_values: np.ndarray | None = None
 
         par = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
-        for base, buffer, what in (("pose0", self.pose0, "Initial pose x, y, z, yaw, pitch, roll"),
-                                   ("vel0", self.vel0, "Initial CG velocity and angular velocity (tunnel axes)")):
-            for i in range(6):
-                self.register_variable(Real(
-                    f"{base}[{i + 1}]", description=f"{what}, component {i + 1}",
-                    getter=lambda b=buffer, i=i: float(b[i]),
-                    setter=lambda v, b=buffer, i=i: b.__setitem__(i, v), **par))
+        for base, what in (("pose0", "Initial pose x, y, z, yaw, pitch, roll"),
+                           ("vel0", "Initial CG velocity and angular velocity (tunnel axes)")):
+            self.register_real_array(base, base, [f"{what}, component {i + 1}" for i in range(6)], **par)
         for name, what in (("mass", "Store mass"),
                            ("inertia_axial", "Roll inertia about the CG (if not from geometry)"),
                            ("inertia_transverse", "Pitch and yaw inertia about the CG (if not from geometry)"),
@@ -100,12 +97,10 @@ class StoreFreeFlight(CoreStateMixin, Fmi2Slave):
 
         out = dict(causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
                    initial=Fmi2Initial.exact)
-        for i in range(6):
-            self.register_variable(Real(f"pose[{i + 1}]", description=f"Store pose, component {i + 1}",
-                                        getter=lambda i=i: self._pose()[i], **out))
-        for i in range(6):
-            self.register_variable(Real(f"vel[{i + 1}]", description=f"Store velocity (tunnel axes), component {i + 1}",
-                                        getter=lambda i=i: self._velocity()[i], **out))
+        self.register_real_array("pose", type(self)._pose, [f"Store pose, component {i + 1}" for i in range(6)],
+                                 **out)
+        self.register_real_array("vel", type(self)._velocity,
+                                 [f"Store velocity (tunnel axes), component {i + 1}" for i in range(6)], **out)
         self.register_variable(Real("alpha", description="Angle of attack", getter=lambda: self._aero_value("alpha"), **out))
         self.register_variable(Real("beta", description="Sideslip angle", getter=lambda: self._aero_value("beta"), **out))
         self.register_variable(Boolean("out_of_table", description="Incidence or Mach number outside the table",
@@ -128,19 +123,19 @@ class StoreFreeFlight(CoreStateMixin, Fmi2Slave):
         self._core.reset(self.pose0, self.vel0)
         self._refresh_diagnostics()
 
-    def _pose(self) -> list[float]:
-        return self.pose0.tolist() if self._core is None else self._pose_values
+    def _pose(self) -> np.ndarray:
+        return self.pose0 if self._core is None else self._pose_values
 
-    def _velocity(self) -> list[float]:
-        return self.vel0.tolist() if self._core is None else self._velocity_values
+    def _velocity(self) -> np.ndarray:
+        return self.vel0 if self._core is None else self._velocity_values
 
     def _refresh_diagnostics(self) -> None:
         # Outputs once per state; the aero workspace holds the last RK4 stage: re-evaluate
         # it at the step's end state.
         core = self._core
         if core is not None:
-            self._pose_values = core.pose.tolist()
-            self._velocity_values = core.velocity.tolist()
+            self._pose_values = core.pose  # a copy of the present state's
+            self._velocity_values = core.velocity
             core.refresh_aero()
 
     def _aero_value(self, name: str) -> float:

@@ -47,7 +47,7 @@ from components.common.tunnel import WORKSPACE, Box, store_attitude_elements
 from .friction import DEFAULT_FRICTION, FrictionParameters, StickSlipSolver
 from .friction import solve_spd as _solve_spd
 from .kinematics import StorePose, inverse_kinematics
-from .model import ArmModel, drag_efforts
+from .model import ArmModel
 
 __all__ = ["PlantCore", "PlantState"]
 
@@ -171,6 +171,9 @@ class PlantCore:
         self._drag4_id = self.arm.frame_ids["link4_drag"]
         self._drag_jacobians: tuple = ()
         self._drag_effort = np.zeros(6)
+        self._drag4_effort = np.zeros(6)
+        self._drag3_wrench = np.zeros(6)  # link-3 drag and its moment about link3_top
+        self._drag3_xy = (0.0, 0.0)
         self._viscous = np.zeros(6)
         self._dragged = False
         self._store_cached = None
@@ -225,6 +228,10 @@ class PlantCore:
             self._drag3[:] = link_drag_3
         if link_drag_4 is not None:
             self._drag4[:] = link_drag_4
+        drag3 = self._drag3.tolist()
+        self._dragged = any(drag3) or any(self._drag4.tolist())
+        self._drag3_wrench[:3] = drag3
+        self._drag3_xy = (drag3[0], drag3[1])
 
     # -------------------------------------------------------------- stepping
     def step(
@@ -257,7 +264,7 @@ class PlantCore:
         self.arm.store_force(self._store_wrench, self._fext)
         for i in range(count):
             self._substep(dt, moved=i > 0)
-        self._update_outputs()
+        self._update_outputs(store_placed=True)
 
     def _substep(self, dt: float, moved: bool) -> None:
         """One substep; it ends early where a slipping joint stops, and goes on from there.
@@ -375,8 +382,6 @@ class PlantCore:
         the integration first order). ``moved`` False: ``q`` is where the
         outputs were last computed, whose Jacobians are kept.
         """
-        drag3, drag4 = self._drag3, self._drag4
-        self._dragged = any(drag3.tolist()) or any(drag4.tolist())
         if not self._dragged:
             self._drag_effort[:] = 0.0
             return
@@ -384,11 +389,20 @@ class PlantCore:
             model, data = self.model, self.data
             pin.computeJointJacobians(model, data, q)
             self._drag_jacobians = (pin.getFrameJacobian(model, data, self._top_id, pin.LOCAL_WORLD_ALIGNED),
-                                    pin.getFrameJacobian(model, data, self._drag4_id, pin.LOCAL_WORLD_ALIGNED),
-                                    pin.updateFramePlacement(model, data, self._top_id).translation[2])
+                                    pin.getFrameJacobian(model, data, self._drag4_id, pin.LOCAL_WORLD_ALIGNED)[:3],
+                                    float(pin.updateFramePlacement(model, data, self._top_id).translation[2]))
             self._drag_key = ()
-        jacobian3, jacobian4, top_z = self._drag_jacobians
-        drag_efforts(jacobian3, jacobian4, top_z, drag3, drag4, self.floor_height, out=self._drag_effort)
+        jacobian3, jacobian4_linear, top_z = self._drag_jacobians
+        # model.drag_efforts with the wrench buffers kept: the link-3 drag acts halfway
+        # between the floor and link3_top, straight below it
+        floor = self.floor_height
+        dz = 0.5 * (max(top_z, floor) + floor) - top_z
+        fx, fy = self._drag3_xy
+        wrench3 = self._drag3_wrench
+        wrench3[3] = -dz * fy
+        wrench3[4] = dz * fx
+        effort = np.dot(wrench3, jacobian3, out=self._drag_effort)
+        effort += np.dot(self._drag4, jacobian4_linear, out=self._drag4_effort)
 
     def _keep_drag_kinematics(self, q: np.ndarray) -> None:
         """Keep the drag Jacobians at ``q`` for the next step's start."""
@@ -449,10 +463,14 @@ class PlantCore:
         return mass, rhs
 
     # --------------------------------------------------------------- outputs
-    def _update_outputs(self) -> None:
-        """Accelerations, balance wrench, store pose and velocity at the present state."""
+    def _update_outputs(self, store_placed: bool = False) -> None:
+        """Accelerations, balance wrench, store pose and velocity at the present state.
+
+        ``store_placed``: the external forces hold the present store wrench.
+        """
         q, v = self.q, self.v
-        self.arm.store_force(self._store_wrench, self._fext)
+        if not store_placed:
+            self.arm.store_force(self._store_wrench, self._fext)
         self._prepare_substep(q, v, moved=True)
         self._keep_drag_kinematics(q)
         self.a[:] = self._acceleration(q, v)
@@ -464,12 +482,15 @@ class PlantCore:
         relative = pin.getFrameAcceleration(model, data, frame, pin.LOCAL).vector
         relative[:3] -= rotation.T @ self._gravity  # a_s - g, balance axes
         inertia = self._store_spatial_inertia()
-        wrench = (inertia * pin.Motion(relative)).vector + inertia.vxiv(velocity).vector
+        wrench = (inertia * pin.Motion(relative) + inertia.vxiv(velocity)).vector
         np.subtract(wrench, self._store_wrench, out=self.balance_wrench)
         self.pose[:3] = placement.translation
         self.pose[3:] = store_attitude_elements(rotation.ravel().tolist())
         self.velocity[:] = pin.getFrameVelocity(model, data, frame, pin.LOCAL_WORLD_ALIGNED).vector
-        top = pin.updateFramePlacement(model, data, self._top_id).translation[2]
+        if self._dragged:  # placed at this q by _prepare_substep
+            top = self._drag_jacobians[2]
+        else:
+            top = float(pin.updateFramePlacement(model, data, self._top_id).translation[2])
         self.link3_length = max(top - self.floor_height, 0.0)
 
     def _store_spatial_inertia(self) -> pin.Inertia:

@@ -28,6 +28,7 @@ from components.plant.core import PlantCore, PlantState
 from components.plant.friction import DEFAULT_FRICTION, NO_FRICTION
 from components.plant.model import ArmModel
 from components.plant.store import basic_finner_store
+from components.common.exchange import FastExchangeMixin
 from components.common.fmu_state import CoreStateMixin
 from components.common.tunnel import MSS_BASE_POSITION
 
@@ -68,7 +69,7 @@ def plant_core(store_mass: float, friction: bool, substep: float, base_z: float)
     return PlantCore(arm, friction=DEFAULT_FRICTION if friction else NO_FRICTION, substep=float(substep))
 
 
-class MssPlant(CoreStateMixin, Fmi2Slave):
+class MssPlant(FastExchangeMixin, CoreStateMixin, Fmi2Slave):
     """The MSS arm with the store on the balance (thesis Chapter III-IV plant)."""
 
     author = "cosim project"
@@ -127,31 +128,31 @@ class MssPlant(CoreStateMixin, Fmi2Slave):
         self._f_store = np.zeros(6)
         self._f_link3 = np.zeros(3)
         self._f_link4 = np.zeros(3)
-        for i in range(6):
-            self._input(f"tau[{i + 1}]", self._tau, i, f"Effort of joint {i + 1} ({'force' if i == 2 else 'torque'})")
-        for i in range(6):
-            self._input(f"f_store[{i + 1}]", self._f_store, i,
-                        f"Aerodynamic {_WRENCH_LABELS[i]} on the store at the balance centre, store axes")
-        for i in range(3):
-            self._input(f"f_link3[{i + 1}]", self._f_link3, i, f"Drag on link 3 (column), tunnel axis {'xyz'[i]}")
-        for i in range(3):
-            self._input(f"f_link4[{i + 1}]", self._f_link4, i, f"Drag on link 4 (pitch arms), tunnel axis {'xyz'[i]}")
+        inputs = dict(causality=Fmi2Causality.input, start=0.0)
+        self.register_real_array("tau", "_tau", [
+            f"Effort of joint {i + 1} ({'force' if i == 2 else 'torque'})" for i in range(6)], **inputs)
+        self.register_real_array("f_store", "_f_store", [
+            f"Aerodynamic {label} on the store at the balance centre, store axes" for label in _WRENCH_LABELS],
+            **inputs)
+        self.register_real_array("f_link3", "_f_link3", [
+            f"Drag on link 3 (column), tunnel axis {axis}" for axis in "xyz"], **inputs)
+        self.register_real_array("f_link4", "_f_link4", [
+            f"Drag on link 4 (pitch arms), tunnel axis {axis}" for axis in "xyz"], **inputs)
 
         self._core = self._make_core()
         self._core.set_pose((self.x0, self.y0, self.z0, self.yaw0, self.pitch0, self.roll0))
-        core = self._core
-        for i in range(6):
-            self._output(f"q[{i + 1}]", core.q, i, f"Position of joint {i + 1}")
-        for i in range(6):
-            self._output(f"qd[{i + 1}]", core.v, i, f"Velocity of joint {i + 1}")
-        for i in range(6):
-            self._output(f"w_bal[{i + 1}]", core.balance_wrench, i,
-                         f"True balance {_WRENCH_LABELS[i]}: wrench of the sting on the store, balance axes")
-        for i in range(6):
-            self._output(f"pose[{i + 1}]", core.pose, i, f"Store {_POSE_LABELS[i]}, tunnel axes")
-        for i in range(6):
-            kind = "linear velocity" if i < 3 else "angular velocity"
-            self._output(f"vel[{i + 1}]", core.velocity, i, f"Store {kind} about tunnel axis {'xyz'[i % 3]}")
+        # The core updates its arrays in place; the sources find a rebuilt core's arrays.
+        outputs = dict(causality=Fmi2Causality.output, initial=Fmi2Initial.exact)
+        self.register_real_array("q", "_core.q", [f"Position of joint {i + 1}" for i in range(6)], **outputs)
+        self.register_real_array("qd", "_core.v", [f"Velocity of joint {i + 1}" for i in range(6)], **outputs)
+        self.register_real_array("w_bal", "_core.balance_wrench", [
+            f"True balance {label}: wrench of the sting on the store, balance axes" for label in _WRENCH_LABELS],
+            **outputs)
+        self.register_real_array("pose", "_core.pose", [f"Store {label}, tunnel axes" for label in _POSE_LABELS],
+                                 **outputs)
+        self.register_real_array("vel", "_core.velocity", [
+            f"Store {'linear' if i < 3 else 'angular'} velocity about tunnel axis {'xyz'[i % 3]}" for i in range(6)],
+            **outputs)
         self.register_variable(Real("margin_joint", causality=Fmi2Causality.output, initial=Fmi2Initial.exact,
                                     getter=lambda: self._margins()[0],
                                     description="Smallest normalised joint-limit margin (1 mid-travel, 0 on a limit)"))
@@ -176,29 +177,8 @@ class MssPlant(CoreStateMixin, Fmi2Slave):
             self._margins_key = key
         return self._margins_values
 
-    def _input(self, name: str, buffer: np.ndarray, index: int, description: str) -> None:
-        def setter(value: float) -> None:
-            buffer[index] = value
-        self.register_variable(Real(name, causality=Fmi2Causality.input, start=0.0, description=description,
-                                    getter=lambda: float(buffer[index]), setter=setter))
-
-    def _output(self, name: str, buffer: np.ndarray, index: int, description: str) -> None:
-        # The core updates its arrays in place, so the getter reads the live value.
-        self.register_variable(Real(name, causality=Fmi2Causality.output, initial=Fmi2Initial.exact,
-                                    description=description, getter=lambda: float(buffer[index])))
-
     def _make_core(self) -> PlantCore:
         return plant_core(self.store_mass, self.friction, self.substep, self.base_z)
-
-    def _rebind_outputs(self) -> None:
-        """Point the output getters at a new core's arrays."""
-        arrays = {"q": self._core.q, "qd": self._core.v, "w_bal": self._core.balance_wrench,
-                  "pose": self._core.pose, "vel": self._core.velocity}
-        for var in self.vars.values():
-            base, _, rest = var.name.partition("[")
-            if rest and base in arrays and var.causality == Fmi2Causality.output:
-                buffer, index = arrays[base], int(rest[:-1]) - 1
-                var.getter = (lambda b, i: (lambda: float(b[i])))(buffer, index)
 
     # ------------------------------------------------------------ FMI calls
     def _setup_core(self) -> None:
@@ -206,7 +186,6 @@ class MssPlant(CoreStateMixin, Fmi2Slave):
         core.set_inputs(self._tau, self._f_store, self._f_link3, self._f_link4)
         core.set_pose((self.x0, self.y0, self.z0, self.yaw0, self.pitch0, self.roll0))
         self._core = core
-        self._rebind_outputs()
 
     def enter_initialization_mode(self) -> None:
         # Outputs read during initialization (to propagate connected values)
@@ -230,7 +209,7 @@ class MssPlant(CoreStateMixin, Fmi2Slave):
         except (ValueError, np.linalg.LinAlgError) as error:
             self.log(f"{self.instance_name}: step at t={current_time} s failed: {error}", Fmi2Status.error)
             return False
-        if not np.all(np.isfinite(self._core.q)):
+        if not all(map(math.isfinite, self._core.q.tolist())):
             self.log(f"{self.instance_name}: non-finite joint state at t={current_time + step_size} s",
                      Fmi2Status.error)
             return False
