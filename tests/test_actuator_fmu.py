@@ -199,3 +199,26 @@ def test_demand_ramp_is_sampled_at_the_middle_of_each_step_within_its_period(fmu
         expected = core.step(h, demand + rate * (into + 0.5) * h, 0.1, 0.0)
         assert inst.step(k * h, h, demand, 0.1, 0.0) == pytest.approx(expected, rel=1e-12)
     inst.close()
+
+
+def test_boolean_output_through_the_master(fmus, scenario):
+    """The master reads the scalar Boolean outputs of an FMI 2.0 FMU in one fmi2GetBoolean call."""
+    import shutil
+
+    import numpy as np
+
+    from cosim import simulate
+
+    path = scenario("""
+        experiment: {start: 0.0, stop: 0.02, step: 0.001}
+        components:
+          act: {fmu: act.fmu, parameters: {joint: 6, torque_max: 10.0, demand: 5.0}}
+        outputs: [act.saturated, act.effort]
+        events:
+          - {time: 0.01, set: {act.demand: 100.0}}
+    """)
+    shutil.copy(fmus["revolute"][0], path.parent / "act.fmu")
+    r = simulate(path).results
+    flag, effort = r["act.saturated"], r["act.effort"]
+    assert np.all(flag[r.time < 0.01] == 0.0) and flag[-1] == 1.0
+    assert effort.max() <= 10.0 + 1e-9 and set(np.unique(flag)) == {0.0, 1.0}

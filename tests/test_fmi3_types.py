@@ -41,12 +41,19 @@ components:
   b: {{fmu: types.fmu}}
 connections:
 {connections}
-outputs: ["b.*"]
+outputs: ["b.*", "a.Boolean_out"]
+events:
+  - {{time: 0.005, set: {{a.Boolean_in: false}}}}
 """))
     assert r.summary.status == "completed", r.summary.error
+    later = r.results.time > 0.0065
     for t, v in VALUES.items():
         got = r.results[f"b.{t}_out"]
         want = np.float32(v) if t == "Float32" else float(v)
+        if t == "Boolean":  # read with the other flags in one call: both values come through
+            assert np.all(got[r.results.time < 0.005] == 1.0) and np.all(got[later] == 0.0), got
+            assert np.all(r.results["a.Boolean_out"][later] == 0.0)
+            continue
         assert np.all(got == want), (t, got[:2], want)
 
 

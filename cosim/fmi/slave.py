@@ -246,8 +246,12 @@ class Slave:
 
         real_in = [(v, i) for i, v in enumerate(inputs) if hot(v)]
         real_out = [(v, i) for i, v in enumerate(outputs) if hot(v)]
+        def flag(v: Variable) -> bool:  # a scalar Boolean: read in one call for all of them
+            return v.type == "Boolean" and not v.base and not v.shape
+
         self._in_other = [(v, i) for i, v in enumerate(inputs) if not hot(v) and not v.base]
-        self._out_other = [(v, i) for i, v in enumerate(outputs) if not hot(v) and not v.base]
+        self._out_other = [(v, i) for i, v in enumerate(outputs) if not hot(v) and not v.base and not flag(v)]
+        out_flags = [(v, i) for i, v in enumerate(outputs) if flag(v)]
         self._in_arrays = arrays((v, i) for i, v in enumerate(inputs) if v.base)
         self._out_arrays = arrays((v, i) for i, v in enumerate(outputs) if v.base)
         # Real values travel through contiguous scratch arrays when the real
@@ -268,6 +272,22 @@ class Slave:
         self._in_names = [v.name for v, _ in real_in]
         self._out_names = [v.name for v, _ in real_out]
         self._bind_hot()
+        self._bind_flags(out_flags)
+
+    def _bind_flags(self, out_flags: list[tuple[Variable, int]]) -> None:
+        """``fmi2GetBoolean``/``fmi3GetBoolean`` bound for the scalar Boolean outputs, in one call."""
+        self._n_flags = len(out_flags)
+        if not out_flags:
+            return
+        major = self.desc.major
+        element = ctypes.c_int if major == 2 else ctypes.c_bool  # fmi2Boolean is an int, fmi3Boolean a bool
+        self._flag_values = (element * len(out_flags))()
+        self._flag_vr = (ctypes.c_uint32 * len(out_flags))(*[v.vr for v, _ in out_flags])
+        self._flag_idx = [i for _, i in out_flags]
+        self._flag_names = [v.name for v, _ in out_flags]
+        self._flag_fn = "fmi2GetBoolean" if major == 2 else "fmi3GetBoolean"
+        self._get_flags = self._fmu._functions[self._flag_fn]
+        self._flag_extra = () if major == 2 else (len(out_flags),)
 
     def _bind_hot(self) -> None:
         raise NotImplementedError
@@ -298,6 +318,13 @@ class Slave:
                                  ", ".join(self._out_names[:6]))
         if not self._out_direct:
             self._out_buffer[self._out_real_idx] = self._out_real
+            if self._n_flags:
+                st = self._get_flags(self._comp, self._flag_vr, self._n_flags, self._flag_values, *self._flag_extra)
+                if st > _WARNING:
+                    raise self._fail(self._flag_fn, st, ", ".join(self._flag_names[:6]))
+                out = self._out_buffer
+                for i, value in zip(self._flag_idx, self._flag_values):
+                    out[i] = 1.0 if value else 0.0
             for var, i in self._out_other:
                 v = self.get_value(var)
                 self._out_buffer[i] = float(v)
