@@ -36,9 +36,15 @@
 # alike), whose slopes stay continuous across the table nodes; `linear`
 # reproduces the thesis's module.
 #
-# Load estimate: a Kalman observer of the load and the balance's modes
-# (`load_observer: 2`, 50 Hz), which reads the balance's ringing as ringing,
-# not as load; the drag on links 3 and 4 is compensated from the rig's own
+# Balance acquisition: the ADC converts every 0.25 ms and the balance
+# reports the mean of the last 1 ms (4 conversions, each with its own noise
+# and quantisation: half the single reading's noise); the controller's
+# balance model and load observer know it (`balance_reading_period`,
+# `balance_average_over`).
+#
+# Load estimate: a Kalman observer of the load, the balance's modes and the
+# averaged reading (`load_observer: 2`, 80 Hz), which reads the balance's
+# ringing as ringing, not as load; the drag on links 3 and 4 is compensated from the rig's own
 # drag model (`link_drag_model`), since the observer alone lags its kink where
 # the store's pitch and yaw pass through zero (late in the run).
 #
@@ -71,7 +77,7 @@ components:
     parameters: {mach: 0.2, interpolation: pchip}
   balance:
     fmu: balance
-    parameters: {seed: 3}
+    parameters: {seed: 3, reading_period: 2.5e-4, average_over: 1.0e-3}
   plant:
     fmu: mss_plant
     parameters:
@@ -110,8 +116,10 @@ components:
       law: 1
       store_mass_model: 5.5
       base_z: 0.0
-      aero_filter_hz: 50.0
+      aero_filter_hz: 80.0
       load_observer: 2
+      balance_reading_period: 2.5e-4
+      balance_average_over: 1.0e-3
       link_drag_model: 1.0
       mach: 0.2
       disturbance_filter_hz: 100.0

@@ -80,7 +80,7 @@ components:
     parameters: {mach: 0.2, interpolation: pchip}
   balance:
     fmu: balance
-    parameters: {seed: 3}
+    parameters: {seed: 3, reading_period: 2.5e-4, average_over: 1.0e-3}
   plant:
     fmu: mss_plant
     parameters:
@@ -120,8 +120,10 @@ components:
       law: 1
       store_mass_model: 5.5
       base_z: 0.0
-      aero_filter_hz: 50.0
+      aero_filter_hz: 80.0
       load_observer: 2
+      balance_reading_period: 2.5e-4
+      balance_average_over: 1.0e-3
       link_drag_model: 1.0
       mach: 0.2
       disturbance_filter_hz: 100.0

@@ -273,6 +273,25 @@ def test_pchip_matches_scipy_between_nodes(smooth):
         np.testing.assert_allclose(smooth.interpolate(*point)[0], sequential_pchip(smooth, *point), rtol=0, atol=1e-12)
 
 
+@pytest.mark.parametrize("shape", [(3, 10, 9), (2, 2, 2), (4, 3, 5), (5, 7, 2)])
+def test_pchip_matches_scipy_on_uneven_grids_of_any_size(shape):
+    # Uneven nodes give every slope rule (end, interior, two-node secant) unequal weights.
+    rng = np.random.default_rng(sum(shape))
+    grids = [np.sort(rng.uniform(0.0, 1.0, n)) + np.arange(n) for n in shape]
+    values = rng.standard_normal(shape + (6,))
+    values[..., 0] = np.cumsum(np.abs(values[..., 0]), axis=1)  # a monotone coefficient too
+    table = CoefficientTable(*grids, values, "pchip")
+    for _ in range(300):
+        point = [rng.uniform(g[0], g[-1]) for g in grids]
+        np.testing.assert_allclose(table.interpolate(*point)[0], sequential_pchip(table, *point), rtol=0,
+                                   atol=1e-13 * np.abs(values).max())
+    # Outside the grid the query clamps to its edge on each axis.
+    edge = [g[-1] for g in grids]
+    values_out, clamped = table.interpolate(*(np.array(edge) + 0.5))
+    assert clamped == (1, 1, 1)
+    assert values_out.tolist() == values[-1, -1, -1].tolist()
+
+
 def one_sided_slopes(table: CoefficientTable, axis: int, at: tuple[float, float, float], h: float) -> tuple:
     """Slopes of the coefficients just below and just above ``at`` along ``axis``."""
     step = np.zeros(3)

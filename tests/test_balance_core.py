@@ -215,3 +215,76 @@ def test_bad_parameters_are_reported_together():
         BalanceParameters(wn=[1.0, 2.0, 3.0, 4.0, 5.0, -6.0], zeta=0.0)
     with pytest.raises(ValueError, match="step size"):
         BalanceCore(plain()).step(0.0, np.zeros(6))
+
+
+# --- averaging acquisition --------------------------------------------------------------
+
+AVERAGING = dict(reading_period=1.25e-4, average_over=1e-3)  # 8 conversions per output
+
+
+def test_averaging_off_is_the_single_conversion_bit_for_bit():
+    rng = np.random.default_rng(4)
+    loads = rng.normal(0.0, 50.0, (40, 6))
+    plain = BalanceCore(BalanceParameters.default(), seed=7)
+    explicit = BalanceCore(BalanceParameters.default(reading_period=0.0, average_over=0.0), seed=7)
+    for core in (plain, explicit):
+        core.reset(loads[0])
+    for w in loads:
+        assert plain.step(5e-4, w).tolist() == explicit.step(5e-4, w).tolist()
+
+
+def test_averaged_noise_falls_as_the_square_root_of_the_conversions():
+    params = BalanceParameters.default(interaction=np.eye(6), lsb=0.0)
+    single = BalanceCore(params, seed=1)
+    averaged = BalanceCore(params.replace(**AVERAGING), seed=1)
+    for core in (single, averaged):
+        core.reset(np.zeros(6))
+    # Outputs 1 ms apart: independent means of 8 conversions each.
+    samples = np.array([[core.step(5e-4, np.zeros(6)).copy() for core in (single, averaged)]
+                        for _ in range(8000)])[1::2]
+    ratio = samples[:, 1].std(axis=0) / samples[:, 0].std(axis=0)
+    np.testing.assert_allclose(ratio, 1.0 / math.sqrt(8.0), rtol=0.06)  # 4000 samples: ~1.6 % per std
+
+
+def test_averaged_ramp_is_the_mean_of_the_conversions_and_lags_by_half_the_window():
+    # Noise-free; the bridges follow within 1e-30 of a conversion interval (wn = 1e6 rad/s, critical).
+    params = BalanceParameters(wn=1e6, zeta=1.0, **AVERAGING)
+    core = BalanceCore(params)
+    rate, h = 2000.0, 1.25e-4  # N/s; the step holds the ramp at its conversions: steps of one interval
+    core.reset(np.zeros(6))
+    for n in range(1, 41):
+        measured = core.step(h, np.full(6, rate * n * h))
+    # mean of the last 8 conversions = the ramp (window - interval) / 2 = 3.5 intervals back
+    np.testing.assert_allclose(measured, rate * (40 - 3.5) * h, rtol=1e-13)
+
+
+def test_averaged_reading_is_the_mean_of_single_conversions_of_a_finer_step():
+    # The same balance, its default dynamics and no noise: conversions within each 0.5 ms step
+    # equal the readings of a single-conversion balance stepped every 0.125 ms on the held wrench.
+    params = BalanceParameters.default(noise_std=0.0, lsb=0.0)
+    averaged, fine = BalanceCore(params.replace(**AVERAGING)), BalanceCore(params)
+    rng = np.random.default_rng(8)
+    w0 = rng.normal(0.0, 100.0, 6)
+    averaged.reset(w0)
+    fine.reset(w0)
+    readings = [fine.measured.copy()] * 8
+    for w in rng.normal(0.0, 100.0, (12, 6)):
+        averaged.step(5e-4, w)
+        readings += [fine.step(1.25e-4, w).copy() for _ in range(4)]
+        np.testing.assert_allclose(averaged.measured, np.mean(readings[-8:], axis=0), rtol=1e-12, atol=1e-10)
+
+
+def test_averaging_state_snapshot_replays_and_bad_windows_are_refused():
+    core = BalanceCore(BalanceParameters.default(**AVERAGING), seed=3)
+    core.reset(np.full(6, 10.0))
+    core.step(5e-4, np.full(6, 20.0))
+    saved = core.get_state()
+    first = [core.step(5e-4, np.full(6, 30.0)).copy() for _ in range(3)]
+    core.set_state(saved)
+    assert [core.step(5e-4, np.full(6, 30.0)).tolist() for _ in range(3)] == [f.tolist() for f in first]
+    with pytest.raises(ValueError, match="whole number"):
+        core.step(3e-4, np.zeros(6))
+    with pytest.raises(ValueError, match="whole number of reading_period"):
+        BalanceParameters.default(reading_period=3e-4, average_over=1e-3)
+    with pytest.raises(ValueError, match="reading_period > 0"):
+        BalanceParameters.default(average_over=1e-3)

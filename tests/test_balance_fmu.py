@@ -110,9 +110,10 @@ def test_fmu_matches_core_bit_for_bit(fmu):
     inst.close()
 
 
-def test_get_set_fmu_state_replays_noise_and_filter_bit_for_bit(fmu):
+@pytest.mark.parametrize("acquisition", [{}, {"reading_period": 2.5e-4, "average_over": 2e-3}])
+def test_get_set_fmu_state_replays_noise_and_filter_bit_for_bit(fmu, acquisition):
     w = input_profile(60)
-    inst = Instance(fmu, "b2", {"seed": 3}, dict(zip(W_TRUE, w[0])))
+    inst = Instance(fmu, f"b2{len(acquisition)}", {"seed": 3, **acquisition}, dict(zip(W_TRUE, w[0])))
     h = 1e-3
 
     def run(start, stop):
@@ -135,6 +136,19 @@ def test_get_set_fmu_state_replays_noise_and_filter_bit_for_bit(fmu):
     np.testing.assert_array_equal(first, third)
     assert not np.array_equal(first, continued)
     inst.slave.freeFMUstate(state)
+    inst.close()
+
+
+def test_averaging_fmu_matches_the_averaging_core_bit_for_bit(fmu):
+    w = input_profile(40)
+    acquisition = {"reading_period": 2.5e-4, "average_over": 1e-3}
+    inst = Instance(fmu, "b5", {"seed": 4, **acquisition}, dict(zip(W_TRUE, w[0])))
+    core = BalanceCore(BalanceParameters.default(**acquisition), seed=4)
+    np.testing.assert_array_equal(inst.measured(), core.reset(w[0]))
+    for k in range(1, 40):
+        inst.set_inputs(w[k - 1])
+        inst.slave.doStep(k * 5e-4 - 5e-4, 5e-4)
+        np.testing.assert_array_equal(inst.measured(), core.step(5e-4, w[k - 1]))
     inst.close()
 
 

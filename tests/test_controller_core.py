@@ -24,7 +24,6 @@ from components.controller.core import (
     TABLE_4_7, ForceController, FreeFlightLaw, FreeFlightSettings, ThesisForceLaw, WrenchProfile,
 )
 from components.controller.filters import (
-    AlphaBetaGammaTracker,
     AlphaBetaTracker,
     CriticalLowPass,
     DiscretePid,
@@ -243,16 +242,19 @@ def test_wrench_profile_holds_the_weight_before_release_and_adds_the_ejector_pul
     assert not profile.released(0.0999) and profile.released(0.1)
 
 
-@pytest.mark.parametrize("variant", ["tracker", "observer and link drag", "third-order tracker"])
+@pytest.mark.parametrize("variant", ["tracker", "observer and link drag", "observer of an averaging balance"])
 def test_controller_state_round_trip_replays_bit_for_bit(arm, q3, variant):
     mech = MssMechanism(arm)
     settings = FreeFlightSettings()
     if variant != "tracker":
-        settings = FreeFlightSettings(drive_substeps=2, aero_tracker_order=3 if variant == "third-order tracker" else 2)
+        settings = FreeFlightSettings(drive_substeps=2)
     extras = {}
     if variant == "observer and link drag":
         extras = dict(load_observer=BalanceLoadObserver(BalanceParameters.default(), 1e-3, 2, 50.0),
                       disturbance_model=LinkDragModel(ArmModel(), 0.2))
+    if variant == "observer of an averaging balance":
+        averaging = BalanceParameters.default(reading_period=2.5e-4, average_over=1e-3)
+        extras = dict(load_observer=BalanceLoadObserver(averaging, 1e-3, 2, 50.0))
     controller = ForceController(mech, FreeFlightLaw(mech, settings, 1e-3, **extras), WrenchProfile())
     inputs = [(q3 + 1e-4 * k, np.full(6, 0.01 * k), np.full(6, 0.1 * k)) for k in range(6)]
     for q, qd, w in inputs[:3]:
@@ -275,23 +277,6 @@ def test_alpha_beta_tracker_follows_a_ramp_without_lag_and_its_errors_decay_with
     theta = math.exp(-2.0 * math.pi * bandwidth * dt)
     assert errors[-1] < 1e-9
     assert errors[200] < 50.0 * 200 * theta ** 200  # double pole at theta: k theta^k envelope
-
-
-def test_alpha_beta_gamma_tracker_follows_a_parabola_that_the_alpha_beta_tracker_lags():
-    dt, bandwidth, curvature = 1e-3, 30.0, 80.0  # N/s^2
-    load = lambda k: 3.0 + 50.0 * k * dt + 0.5 * curvature * (k * dt) ** 2  # noqa: E731
-    second, third = AlphaBetaTracker(1, dt, bandwidth), AlphaBetaGammaTracker(1, dt, bandwidth)
-    for tracker in (second, third):
-        tracker.reset(np.array([load(0)]))
-    for k in range(1, 600):
-        second.update(np.array([load(k)]))
-        third.update(np.array([load(k)]))
-    assert third.predict(1.0)[0] == pytest.approx(load(600), abs=1e-9)
-    # Steady lag of the second-order tracker's one-step prediction on a parabola: f'' dt^2 / beta
-    # (the fixed point of its error recursion), about f'' / (2 pi bandwidth)^2.
-    lag = curvature * dt * dt / second.beta
-    assert load(600) - second.predict(1.0)[0] == pytest.approx(lag, rel=1e-6)
-    assert lag == pytest.approx(curvature / (2.0 * math.pi * bandwidth) ** 2, rel=0.25)
 
 
 def test_link_drag_model_gives_the_captive_link_drag_efforts_and_follows_the_pose(arm):
@@ -350,6 +335,33 @@ def test_balance_load_observer_reads_the_balance_ringing_as_ringing_not_as_load(
     observed, tracked = np.abs(observer.level - load(0.15)), np.abs(tracker.level - load(0.15))
     assert observed.max() < 0.06  # N, N m
     assert np.all(tracked[4:] > 0.3) and np.all(observed[4:] < 0.15 * tracked[4:])  # My, Mz
+
+
+def test_balance_load_observer_of_an_averaging_balance_models_the_mean_and_is_stable():
+    """The balance reads the mean of 8 conversions over the 1 ms sample (half a sample late on a
+    ramp): the observer that models the averaging follows the kinked ramp of the test above, one
+    that takes the mean for the reading at the sample's end lags by the load rate times ~0.44 ms."""
+    params = BalanceParameters.default(reading_period=1.25e-4, average_over=1e-3)
+    balance = BalanceCore(params.replace(noise_std=np.zeros(6), lsb=np.zeros(6)))
+    rate = np.array([-0.5, 1.0, 2.0, 0.05, 0.8, -0.6]) * 1e3
+    load = lambda t: np.array([5.0, -3.0, 10.0, 0.2, -1.0, 0.5]) + rate * (min(t, 0.05) - 0.5 * max(t - 0.05, 0.0))  # noqa: E731
+    balance.reset(-load(0.0))
+    aware = BalanceLoadObserver(params, 1e-3, 2, 30.0)
+    unaware = BalanceLoadObserver(BalanceParameters.default(), 1e-3, 2, 30.0)
+    for observer in (aware, unaware):
+        observer.reset(balance.measured.copy(), load(0.0))
+        closed = (np.eye(observer.state.size) - observer.gain @ observer._c) @ observer._f
+        assert max(abs(np.linalg.eigvals(closed))) < 1.0
+    for k in range(1, 151):
+        for i in (1, 2):
+            balance.step(0.5e-3, -load((k - 1 + 0.5 * i) * 1e-3))
+        for observer in (aware, unaware):
+            observer.update(np.zeros(6), balance.measured)
+    aware_error, unaware_error = np.abs(aware.level - load(0.15)), np.abs(unaware.level - load(0.15))
+    assert aware_error.max() < 0.06
+    np.testing.assert_allclose(unaware_error[:3], 0.5 * np.abs(rate[:3]) * 0.4375e-3, rtol=0.2)
+    # the averaged reading's noise: 1/sqrt(8) of a conversion's
+    np.testing.assert_allclose(np.sqrt(np.diag(aware._noise_covariance)), params.noise_std / math.sqrt(8.0))
 
 
 def test_critical_low_pass_has_unit_gain_and_holds_masked_channels():

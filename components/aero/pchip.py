@@ -13,10 +13,10 @@ from __future__ import annotations
 
 from typing import Sequence
 
-__all__ = ["node_slopes", "bracket_slopes", "hermite"]
+__all__ = ["interior_slope", "end_slope", "node_slopes", "bracket_slopes", "hermite"]
 
 
-def _interior_slope(h0: float, h1: float, m0: float, m1: float) -> float:
+def interior_slope(h0: float, h1: float, m0: float, m1: float) -> float:
     """Slope at a node between an interval of width ``h0``, secant ``m0`` and one of ``h1``, ``m1``."""
     if m0 * m1 <= 0.0:
         return 0.0
@@ -24,7 +24,7 @@ def _interior_slope(h0: float, h1: float, m0: float, m1: float) -> float:
     return (w0 + w1) / (w0 / m0 + w1 / m1)
 
 
-def _end_slope(h0: float, h1: float, m0: float, m1: float) -> float:
+def end_slope(h0: float, h1: float, m0: float, m1: float) -> float:
     """Slope at an end node; ``h0``, ``m0`` belong to the end interval, ``h1``, ``m1`` to its neighbour."""
     d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
     if (d > 0.0) != (m0 > 0.0) or (d < 0.0) != (m0 < 0.0):
@@ -61,13 +61,13 @@ def bracket_slopes(x: Sequence[float], y: Sequence[float], k: int) -> tuple[floa
     for i in (k, k + 1):
         if i == 0:
             h0, h1 = x[1] - x[0], x[2] - x[1]
-            slopes.append(_end_slope(h0, h1, (y[1] - y[0]) / h0, (y[2] - y[1]) / h1))
+            slopes.append(end_slope(h0, h1, (y[1] - y[0]) / h0, (y[2] - y[1]) / h1))
         elif i == n - 1:
             h0, h1 = x[i] - x[i - 1], x[i - 1] - x[i - 2]
-            slopes.append(_end_slope(h0, h1, (y[i] - y[i - 1]) / h0, (y[i - 1] - y[i - 2]) / h1))
+            slopes.append(end_slope(h0, h1, (y[i] - y[i - 1]) / h0, (y[i - 1] - y[i - 2]) / h1))
         else:
             h0, h1 = x[i] - x[i - 1], x[i + 1] - x[i]
-            slopes.append(_interior_slope(h0, h1, (y[i] - y[i - 1]) / h0, (y[i + 1] - y[i]) / h1))
+            slopes.append(interior_slope(h0, h1, (y[i] - y[i - 1]) / h0, (y[i + 1] - y[i]) / h1))
     return slopes[0], slopes[1]
 
 

@@ -9,7 +9,8 @@ side of which axis they did so:
     Trilinear, as the thesis's module. The coefficients' slopes jump at every node,
     so a store whose incidence sweeps through a node sees the rate of its load jump.
 ``"pchip"``
-    Piecewise cubic Hermite (:mod:`components.aero.pchip`) along each axis in turn:
+    Piecewise cubic Hermite (:mod:`components.aero.pchip`) along each axis in turn
+    (evaluated by :mod:`components.aero.pchip_grid`):
     beta first, then alpha, then Mach, the order of
     ``scipy.interpolate.RegularGridInterpolator(method="pchip")``, whose values it
     reproduces. The DATCOM tables sample smooth functions of the incidence; PCHIP
@@ -31,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .pchip import bracket_slopes, hermite, node_slopes
+from .pchip_grid import PchipGrid
 
 __all__ = [
     "COEFFICIENTS",
@@ -114,15 +115,7 @@ class CoefficientTable:
         self._grids = (self.mach.tolist(), self.alpha.tolist(), self.beta.tolist())
         # nested lists of Python floats: the scalar interpolation avoids numpy temporaries
         self._nodes = self.values.tolist()
-        self._beta_slopes = None
-        if interpolation == "pchip":
-            # d/dbeta at every node of every (Mach, alpha) line: the first stage needs no more.
-            slopes = np.empty_like(self.values)
-            for i in range(self.mach.size):
-                for j in range(self.alpha.size):
-                    for c in range(len(COEFFICIENTS)):
-                        slopes[i, j, :, c] = node_slopes(self._grids[2], self.values[i, j, :, c].tolist())
-            self._beta_slopes = slopes.tolist()
+        self._pchip = PchipGrid(self._grids, self.values) if interpolation == "pchip" else None
 
     @classmethod
     def from_csv(cls, path: str | Path = DEFAULT_TABLE_PATH, interpolation: str = "linear") -> "CoefficientTable":
@@ -261,8 +254,8 @@ class CoefficientTable:
         i, tm, cm = _cell(gm, mach)
         j, ta, ca = _cell(ga, alpha)
         k, tb, cb = _cell(gb, beta)
-        if self._beta_slopes is not None:
-            return self._pchip(i, tm, j, ta, k, tb), (cm, ca, cb)
+        if self._pchip is not None:
+            return self._pchip.evaluate(i, tm, j, ta, k, tb), (cm, ca, cb)
         um, ua, ub = 1.0 - tm, 1.0 - ta, 1.0 - tb
         lower, upper = self._nodes[i], self._nodes[i + 1]
         l0, l1, u0, u1 = lower[j], lower[j + 1], upper[j], upper[j + 1]
@@ -274,37 +267,3 @@ class CoefficientTable:
             in zip(l0[k], l0[k + 1], l1[k], l1[k + 1], u0[k], u0[k + 1], u1[k], u1[k + 1])
         ]
         return coefficients, (cm, ca, cb)
-
-    def _pchip(self, i: int, tm: float, j: int, ta: float, k: int, tb: float) -> list[float]:
-        """PCHIP along beta, then alpha, then Mach, in the cells ``i``, ``j``, ``k`` at fractions ``t*``."""
-        gm, ga, gb = self._grids
-        h = gb[k + 1] - gb[k]
-        tb2 = tb * tb
-        tb3 = tb2 * tb
-        # Hermite basis of the beta stage (hermite() spelled out: 72 evaluations per query)
-        b0, b1 = 2.0 * tb3 - 3.0 * tb2 + 1.0, 3.0 * tb2 - 2.0 * tb3
-        s0, s1 = h * (tb3 - 2.0 * tb2 + tb), h * (tb3 - tb2)
-        # The PCHIP slopes at an interval's nodes need the nodes next to them too.
-        j_lo, j_hi = max(j - 1, 0), min(j + 2, len(ga) - 1)
-        i_lo, i_hi = max(i - 1, 0), min(i + 2, len(gm) - 1)
-        xa, xm = ga[j_lo:j_hi + 1], gm[i_lo:i_hi + 1]
-        ja, im = j - j_lo, i - i_lo
-        ha, hm = ga[j + 1] - ga[j], gm[i + 1] - gm[i]
-        along_mach: list[list[float]] = []
-        for ii in range(i_lo, i_hi + 1):
-            nodes, slopes = self._nodes[ii], self._beta_slopes[ii]
-            along_alpha = [
-                [y0 * b0 + y1 * b1 + (d0 * s0 + d1 * s1)
-                 for y0, y1, d0, d1 in zip(nodes[jj][k], nodes[jj][k + 1], slopes[jj][k], slopes[jj][k + 1])]
-                for jj in range(j_lo, j_hi + 1)
-            ]
-            row = []
-            for values in zip(*along_alpha):
-                d0, d1 = bracket_slopes(xa, values, ja)
-                row.append(hermite(ta, ha, values[ja], values[ja + 1], d0, d1))
-            along_mach.append(row)
-        coefficients = []
-        for values in zip(*along_mach):
-            d0, d1 = bracket_slopes(xm, values, im)
-            coefficients.append(hermite(tm, hm, values[im], values[im + 1], d0, d1))
-        return coefficients

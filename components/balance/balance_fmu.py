@@ -13,9 +13,15 @@ inputs set by then (no start-up transient).
 
 ``overload`` is a Boolean: fmpy reads and records Booleans directly.
 
-getFMUstate/setFMUstate save the filter state, the overload latch and the
-noise generator state, so a rolled-back step replays bit for bit
-(``canSerializeFMUstate`` is false: the snapshot is a Python object).
+Averaging (``average_over`` > 0): ``w_meas`` after a step is the mean of the
+conversions every ``reading_period`` over the last ``average_over`` seconds
+(:mod:`components.balance.core`, step 6); a controller that samples every
+``average_over`` reads independent means.
+
+getFMUstate/setFMUstate save the filter state, the overload latch, the
+averaging window and the noise generator state, so a rolled-back step
+replays bit for bit (``canSerializeFMUstate`` is false: the snapshot is a
+Python object).
 """
 
 from __future__ import annotations
@@ -48,6 +54,8 @@ class MssBalance(CoreStateMixin, Fmi2Slave):
         **_per_channel("wn", "rad/s"),
         **_per_channel("zeta", "1"),
         "interaction_scale": "1",
+        "reading_period": "s",
+        "average_over": "s",
     }
     model_options = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": False}
 
@@ -59,6 +67,8 @@ class MssBalance(CoreStateMixin, Fmi2Slave):
         self.calibrated = True
         self.seed = 0
         self.interaction_scale = 1.0
+        self.reading_period = 0.0
+        self.average_over = 0.0
         self._wn = defaults.wn.copy()
         self._zeta = defaults.zeta.copy()
         self._noise_std = defaults.noise_std.copy()
@@ -77,6 +87,13 @@ class MssBalance(CoreStateMixin, Fmi2Slave):
         self.register_variable(Real(
             "interaction_scale", **parameter,
             description="scale of the off-diagonal bridge interactions (0: none, 1: default balance)"))
+        self.register_variable(Real(
+            "reading_period", **parameter,
+            description="ADC conversion interval when averaging; every step a whole number of them"))
+        self.register_variable(Real(
+            "average_over", **parameter,
+            description="averaging window of the acquisition, a whole number of reading_period "
+                        "(0: one conversion at the end of each step)"))
         self._register_channels("wn", self._wn, parameter, "natural frequency")
         self._register_channels("zeta", self._zeta, parameter, "damping ratio")
         self._register_channels("noise_std", self._noise_std, parameter, "noise standard deviation")
@@ -111,6 +128,7 @@ class MssBalance(CoreStateMixin, Fmi2Slave):
             wn=self._wn.copy(), zeta=self._zeta.copy(), noise_std=self._noise_std.copy(),
             lsb=self._lsb.copy(), range=self._range.copy(), interaction=interaction,
             apply_calibration=bool(self.calibrated), ideal=bool(self.ideal),
+            reading_period=float(self.reading_period), average_over=float(self.average_over),
         )
 
     def exit_initialization_mode(self):

@@ -13,11 +13,24 @@ Signal path per step of length ``dt`` (true wrench ``w`` held over the step):
    overload is invalid);
 4. electronic noise, Gaussian, std per channel, from a seeded generator;
 5. the analogue-to-digital converter: clipped to +-range, rounded to the LSB;
-6. calibration (optional, as real balance software does): ``Ccal @ s``, by
+6. data acquisition (optional, ``average_over`` > 0): the ADC converts every
+   ``reading_period`` within the step, each conversion with its own noise
+   (4) and its own quantisation (5), as a digitising balance amplifier does
+   before its digital averaging; the output is the mean of the conversions
+   of the last ``average_over`` seconds (a moving average, which the
+   controller's sample then decimates). The mean of ``n`` conversions has
+   ``1/sqrt(n)`` of their noise and lags a ramp by
+   ``(average_over - reading_period) / 2``. Quantising each conversion, not
+   the mean, is what the hardware does; with the noise at ~16 LSB the mean
+   resolves well below one LSB (the noise dithers the converter);
+7. calibration (optional, as real balance software does): ``Ccal @ s``, by
    default ``Ccal = inv(C)`` so that the static reading is the true wrench.
 
+Without averaging the reading is one conversion at the end of each step.
+
 In ``ideal`` mode the measured wrench is the true one of the step (no
-dynamics, noise, quantisation or clipping); the overload check still runs.
+dynamics, noise, quantisation, clipping or averaging); the overload check
+still runs.
 """
 
 from __future__ import annotations
@@ -40,7 +53,7 @@ from .sizing import (
     store_inertia,
 )
 
-__all__ = ["BalanceParameters", "BalanceState", "BalanceCore", "second_order_zoh"]
+__all__ = ["BalanceParameters", "BalanceState", "BalanceCore", "second_order_zoh", "bridge_step", "conversion_maps"]
 
 
 def _vector(name: str, value: Any, problems: list[str]) -> np.ndarray:
@@ -75,6 +88,12 @@ class BalanceParameters:
         Full scale, N or N·m; ``inf`` disables clipping and overload.
     ideal : bool
         Measured = true, instantaneously (within the step).
+    reading_period : float
+        Conversion interval of the ADC when averaging, s; every step must be a
+        whole number of them.
+    average_over : float
+        Averaging window, s, a whole number of ``reading_period``; 0: no
+        averaging, one conversion at the end of each step.
     """
 
     wn: np.ndarray
@@ -86,6 +105,8 @@ class BalanceParameters:
     lsb: np.ndarray = 0.0
     range: np.ndarray = np.inf
     ideal: bool = False
+    reading_period: float = 0.0
+    average_over: float = 0.0
 
     def __post_init__(self) -> None:
         problems: list[str] = []
@@ -99,6 +120,14 @@ class BalanceParameters:
             problems.append("noise_std and lsb must be >= 0")
         if not (self.range > 0).all():
             problems.append(f"range must be > 0, got {self.range.tolist()}")
+        if self.average_over < 0.0 or self.reading_period < 0.0:
+            problems.append("average_over and reading_period must be >= 0 s")
+        elif self.average_over > 0.0:
+            if not self.reading_period > 0.0:
+                problems.append("averaging needs reading_period > 0 s")
+            elif abs(self.average_over / self.reading_period - round(self.average_over / self.reading_period)) > 1e-9:
+                problems.append(f"average_over {self.average_over} s is not a whole number of reading_period "
+                                f"{self.reading_period} s")
         c = np.array(self.interaction, dtype=float)
         cal = np.eye(6)
         if c.shape != (6, 6):
@@ -141,6 +170,26 @@ class BalanceParameters:
         values.update(overrides)
         return cls(**values)
 
+    @property
+    def readings_averaged(self) -> int:
+        """Conversions per output: ``average_over / reading_period``, 1 without averaging."""
+        return round(self.average_over / self.reading_period) if self.average_over > 0.0 else 1
+
+    def readings_per_step(self, dt: float) -> int:
+        """Conversions in a step of ``dt`` s when averaging (1 without).
+
+        Raises
+        ------
+        ValueError
+            If ``dt`` is not a whole number of ``reading_period``.
+        """
+        if not self.average_over > 0.0:
+            return 1
+        count = round(dt / self.reading_period)
+        if count < 1 or abs(dt / self.reading_period - count) > 1e-9:
+            raise ValueError(f"balance: step {dt} s is not a whole number of reading_period {self.reading_period} s")
+        return count
+
     def replace(self, **changes: Any) -> "BalanceParameters":
         """Copy with fields changed (a new interaction recomputes the default calibration)."""
         if "interaction" in changes and "calibration" not in changes:
@@ -175,6 +224,63 @@ def second_order_zoh(wn: np.ndarray, zeta: np.ndarray, dt: float) -> tuple[np.nd
     return m[:, :2, :2].copy(), m[:, :2, 2].copy()
 
 
+def bridge_step(params: BalanceParameters, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """One step of the six bridges: ``z <- a z + b w``, ``z = (x, x')`` (12), ``w`` held (6).
+
+    Parameters
+    ----------
+    params : BalanceParameters
+        Natural frequencies, damping ratios and the interaction matrix.
+    dt : float
+        Step, s.
+
+    Returns
+    -------
+    a : numpy.ndarray, shape (12, 12)
+    b : numpy.ndarray, shape (12, 6)
+    """
+    phi, gamma = second_order_zoh(params.wn, params.zeta, dt)
+    channels = np.arange(6)
+    a = np.zeros((12, 12))
+    a[channels, channels] = phi[:, 0, 0]
+    a[channels, channels + 6] = phi[:, 0, 1]
+    a[channels + 6, channels] = phi[:, 1, 0]
+    a[channels + 6, channels + 6] = phi[:, 1, 1]
+    b = np.zeros((12, 6))
+    b[:6] = gamma[:, 0, None] * params.interaction
+    b[6:] = gamma[:, 1, None] * params.interaction
+    return a, b
+
+
+def conversion_maps(params: BalanceParameters, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Bridge signals at the ADC conversions of one step of ``dt`` s, from its start state and its held wrench.
+
+    Parameters
+    ----------
+    params : BalanceParameters
+        With averaging (``average_over`` > 0).
+    dt : float
+        Step, s, a whole number ``r`` of ``reading_period``.
+
+    Returns
+    -------
+    from_state : numpy.ndarray, shape (r, 6, 12)
+        Bridge signals at the ends of the ``r`` conversion intervals per unit start state ``z``.
+    from_load : numpy.ndarray, shape (r, 6, 6)
+        The same per unit held wrench.
+    """
+    count = params.readings_per_step(dt)
+    a, b = bridge_step(params, dt / count)
+    from_state = np.zeros((count, 6, 12))
+    from_load = np.zeros((count, 6, 6))
+    state, load = np.eye(12), np.zeros((12, 6))
+    for n in range(count):
+        state = a @ state
+        load = a @ load + b
+        from_state[n], from_load[n] = state[:6], load[:6]
+    return from_state, from_load
+
+
 @dataclass(frozen=True, eq=False)
 class BalanceState:
     """Everything :meth:`BalanceCore.step` changes, including the generator state."""
@@ -184,6 +290,7 @@ class BalanceState:
     measured: np.ndarray
     overload_channels: np.ndarray
     rng_state: dict
+    conversions: np.ndarray | None = None  # averaging window, oldest first (None without averaging)
 
 
 class BalanceCore:
@@ -237,6 +344,11 @@ class BalanceCore:
         self._lsb_or_one = np.where(lsb > 0, lsb, 1.0)
         self._neg_range = -params.range
         self._checks_range = bool(np.isfinite(params.range).any())
+        self._averages = params.average_over > 0.0 and not params.ideal
+        self._window = np.zeros((params.readings_averaged, 6))  # the last conversions, a ring
+        self._window_next = 0
+        self._conversion_state = np.zeros((0, 12))
+        self._conversion_load = np.zeros((0, 6))
         self.reset()
 
     @property
@@ -269,7 +381,11 @@ class BalanceCore:
         self._xd[:] = 0.0
         self.overload_channels[:] = False
         self._check_overload(w)
-        self._read(w)
+        if self._averages:  # a window of conversions of the settled bridges
+            self._window_next = 0
+            self._average(np.broadcast_to(self.bridge, self._window.shape))
+        else:
+            self._read(w)
         return self.measured
 
     def _exceeds_range(self, values: np.ndarray) -> None:
@@ -330,12 +446,40 @@ class BalanceCore:
         if not self.params.ideal:
             if dt != self._cached_dt:
                 self._discretise(dt)
+            if self._averages:  # the bridges at the conversions within the step
+                conversions = self._conversion_state @ self._z + self._conversion_load @ w
             np.matmul(self._a, self._z, out=self._next)
             np.matmul(self._b, w, out=self._forced)
             np.add(self._next, self._forced, out=self._z)
         self._check_overload(w)
-        self._read(w)
+        if self._averages:
+            self._average(conversions.reshape(-1, 6))
+        else:
+            self._read(w)
         return self.measured
+
+    def _average(self, bridges: np.ndarray) -> None:
+        """Convert the bridge signals ``bridges`` (one row per conversion), add them to the window, read its mean."""
+        p = self.params
+        s = bridges + self._rng.standard_normal(bridges.shape) * p.noise_std
+        if self._checks_range:
+            np.clip(s, self._neg_range, p.range, out=s)
+        if self._quantise != "none":
+            quantised = np.round(s / self._lsb_or_one) * self._lsb_or_one
+            s = np.where(p.lsb > 0.0, quantised, s)
+        window, size = self._window, len(self._window)
+        if len(s) >= size:
+            window[:] = s[len(s) - size:]
+            self._window_next = 0
+        else:
+            rows = (self._window_next + np.arange(len(s))) % size
+            window[rows] = s
+            self._window_next = int(rows[-1] + 1) % size
+        mean = window.mean(axis=0)
+        if p.apply_calibration:
+            np.matmul(p.calibration, mean, out=self.measured)
+        else:
+            self.measured[:] = mean
 
     def _discretise(self, dt: float) -> None:
         p = self.params
@@ -349,6 +493,10 @@ class BalanceCore:
         # the bridges see C @ w
         self._b[:6] = gamma[:, 0, None] * p.interaction
         self._b[6:] = gamma[:, 1, None] * p.interaction
+        if self._averages:
+            from_state, from_load = conversion_maps(p, dt)
+            self._conversion_state = from_state.reshape(-1, 12)
+            self._conversion_load = from_load.reshape(-1, 6)
         self._cached_dt = dt
 
     def get_state(self) -> BalanceState:
@@ -356,6 +504,7 @@ class BalanceCore:
         return BalanceState(
             self.bridge.copy(), self._xd.copy(), self.measured.copy(),
             self.overload_channels.copy(), copy.deepcopy(self._rng.bit_generator.state),
+            np.roll(self._window, -self._window_next, axis=0) if self._averages else None,
         )
 
     def set_state(self, state: BalanceState) -> None:
@@ -365,3 +514,6 @@ class BalanceCore:
         self.measured[:] = state.measured
         self.overload_channels[:] = state.overload_channels
         self._rng.bit_generator.state = copy.deepcopy(state.rng_state)
+        if self._averages:
+            self._window[:] = state.conversions
+            self._window_next = 0

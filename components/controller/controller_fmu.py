@@ -93,6 +93,7 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
         "ejector_force": "N", "ejector_start": "s", "ejector_duration": "s",
         "derivative_time": "s", "aero_filter_hz": "Hz", "disturbance_filter_hz": "Hz", "hold_hz": "Hz",
         "friction_model": "1", "link_drag_model": "1", "mach": "1", "lag_compensation": "1",
+        "balance_reading_period": "s", "balance_average_over": "s",
         **_units("kp", ("1",) * 6), **_units("ki", ("1/s",) * 6), **_units("kd", ("s",) * 6),
         **_units("actuator_bandwidth_hz", ("Hz",) * 6),
         **_units("balance_wn", ("rad/s",) * 6), **_units("balance_zeta", ("1",) * 6),
@@ -127,20 +128,18 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
         self.actuator_lag = False
         self.lag_compensation = defaults.lag_compensation
         self.balance_model = False
+        self.balance_reading_period = 0.0
+        self.balance_average_over = 0.0
         self.midpoint = defaults.midpoint
         self.drive_substeps = defaults.drive_substeps
         self.acceleration_extrapolation = defaults.extrapolate_acceleration
         self.register_variable(Integer("law", **fixed, description="0: thesis PID law (Chapter IV); 1: virtual free-flight law"))
-        self.aero_tracker_order = defaults.aero_tracker_order
         self.load_observer = 0
         self.register_variable(Integer("load_observer", **fixed,
                                        description="Free-flight law: 0 load tracker on the balance model's "
                                                    "residual; 2 or 3 Kalman observer of the load (level and rate, "
                                                    "or also curvature) and the balance's modes, bandwidth "
                                                    "aero_filter_hz"))
-        self.register_variable(Integer("aero_tracker_order", **fixed,
-                                       description="Free-flight law: load tracker order, 2 level and rate "
-                                                   "(alpha-beta), 3 also curvature (alpha-beta-gamma)"))
         self.register_variable(Integer("drive_substeps", **fixed,
                                        description="Free-flight law: actuator steps per controller sample; above 1 "
                                                    "the demand is a ramp (tau + tau_rate * s)"))
@@ -161,6 +160,10 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
                                 "module's (0: none, left to the disturbance observer)"),
             ("mach", "Free-flight law: tunnel Mach number at sea level, for the link drag model"),
             ("lag_compensation", "Free-flight law: 0 none, 1 dead-beat inversion of the believed actuator lag"),
+            ("balance_reading_period", "Free-flight law: believed conversion interval of the balance's averaging "
+                                       "acquisition (the balance's reading_period)"),
+            ("balance_average_over", "Free-flight law: believed averaging window of the balance (its "
+                                     "average_over; 0: one conversion per step)"),
         ):
             self.register_variable(Real(name, **fixed, description=text))
         for name, text in (
@@ -305,7 +308,7 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
                                      float(self.link_drag_model))
             observer = None
             if int(self.load_observer):
-                believed = _DEFAULT_BALANCE.replace(wn=self._balance_wn.copy(), zeta=self._balance_zeta.copy())
+                believed = self._believed_balance()
                 observer = BalanceLoadObserver(believed, dt, int(self.drive_substeps), float(self.aero_filter_hz),
                                                int(self.load_observer))
             law = FreeFlightLaw(mechanism, settings, dt, [joint_sizing(j).geometry for j in range(1, 7)],
@@ -331,15 +334,18 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
             hold_hz=float(self.hold_hz), friction=friction, actuator_bandwidth_hz=bandwidth,
             lag_compensation=float(self.lag_compensation), initial_load=tuple(float(x) for x in initial_load),
             initial_disturbance=tuple(float(x) for x in self._tau_dist0), midpoint=bool(self.midpoint),
-            drive_substeps=int(self.drive_substeps), aero_tracker_order=int(self.aero_tracker_order),
+            drive_substeps=int(self.drive_substeps),
             extrapolate_acceleration=bool(self.acceleration_extrapolation))
+
+    def _believed_balance(self) -> BalanceParameters:
+        return _DEFAULT_BALANCE.replace(wn=self._balance_wn.copy(), zeta=self._balance_zeta.copy(),
+                                        reading_period=float(self.balance_reading_period),
+                                        average_over=float(self.balance_average_over))
 
     def _balance(self) -> BalanceCore | None:
         if not self.balance_model:
             return None
-        params = _DEFAULT_BALANCE.replace(wn=self._balance_wn.copy(), zeta=self._balance_zeta.copy(),
-                                          noise_std=0.0, lsb=0.0, range=np.inf)
-        return BalanceCore(params)
+        return BalanceCore(self._believed_balance().replace(noise_std=0.0, lsb=0.0, range=np.inf))
 
     # ------------------------------------------------------------ FMI calls
     def enter_initialization_mode(self) -> None:

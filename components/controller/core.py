@@ -73,7 +73,7 @@ import numpy as np
 from components.plant.friction import FrictionParameters
 
 from .actuator_model import ActuatorLagModel
-from .filters import AlphaBetaGammaTracker, AlphaBetaTracker, CriticalLowPass, DiscretePid, PidGains
+from .filters import AlphaBetaTracker, CriticalLowPass, DiscretePid, PidGains
 from .mechanism import Mechanism
 
 __all__ = [
@@ -296,10 +296,6 @@ class FreeFlightSettings:
         instant, extrapolated from the mean accelerations of the last two
         samples, instead of the mean of the last one (whose error is half a
         sample of jerk: for a fast arm the largest error of the load estimate).
-    aero_tracker_order : int
-        2: the load tracker follows a level and its rate (alpha-beta), lagging
-        a curving load by about ``f'' / (2 pi aero_filter_hz)**2``; 3: also its
-        curvature (alpha-beta-gamma), no lag on a parabola.
     """
 
     aero_filter_hz: float = 50.0
@@ -315,15 +311,12 @@ class FreeFlightSettings:
     midpoint: bool = True
     drive_substeps: int = 1
     extrapolate_acceleration: bool = False
-    aero_tracker_order: int = 2
 
     def __post_init__(self) -> None:
         problems = []
         for name in ("aero_filter_hz", "disturbance_filter_hz", "hold_hz", "friction_velocity"):
             if not getattr(self, name) > 0.0:
                 problems.append(f"{name} must be positive, got {getattr(self, name)}")
-        if self.aero_tracker_order not in (2, 3):
-            problems.append(f"aero_tracker_order must be 2 or 3, got {self.aero_tracker_order}")
         if self.drive_substeps < 1:
             problems.append(f"drive_substeps must be at least 1, got {self.drive_substeps}")
         if not 0.0 <= self.lag_compensation <= 1.0:
@@ -383,8 +376,7 @@ class FreeFlightLaw:
         self.mechanism = mechanism
         self.settings = settings
         self.dt = float(dt)
-        tracker = AlphaBetaGammaTracker if settings.aero_tracker_order == 3 else AlphaBetaTracker
-        self.aero = tracker(n, dt, settings.aero_filter_hz)
+        self.aero = AlphaBetaTracker(n, dt, settings.aero_filter_hz)
         initial = np.zeros(n) if settings.initial_load is None else np.asarray(settings.initial_load, dtype=float)
         if initial.shape != (n,):
             raise ValueError(f"initial_load needs {n} values, got {initial.shape}")

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PidGains", "DiscretePid", "AlphaBetaTracker", "AlphaBetaGammaTracker", "CriticalLowPass"]
+__all__ = ["PidGains", "DiscretePid", "AlphaBetaTracker", "CriticalLowPass"]
 
 
 @dataclass(frozen=True)
@@ -148,62 +148,6 @@ class AlphaBetaTracker:
     def predict(self, steps: float = 1.0) -> np.ndarray:
         """Extrapolated level ``steps`` samples after the last update (a new array)."""
         return self.level + (steps * self.dt) * self.rate
-
-
-class AlphaBetaGammaTracker:
-    """Critically damped alpha-beta-gamma tracker: a level, its rate and its curvature.
-
-    The fading-memory (discounted least-squares) polynomial filter of second
-    order: with ``theta = exp(-2 pi bandwidth dt)`` the gains are ``alpha = 1 -
-    theta**3``, ``beta = 1.5 (1 - theta)**2 (1 + theta)`` and ``gamma = (1 -
-    theta)**3``, all three poles of the error dynamics at ``theta``. A ramp and
-    a parabola are followed without lag; the lag of :class:`AlphaBetaTracker`
-    on a load of curvature ``f''`` is about ``f'' / (2 pi bandwidth)**2``.
-
-    Parameters
-    ----------
-    channels : int
-        Number of channels.
-    dt : float
-        Sample time (s).
-    bandwidth_hz : float
-        Corner of the tracker (Hz); ``inf`` follows every sample.
-    """
-
-    def __init__(self, channels: int, dt: float, bandwidth_hz: float) -> None:
-        if not dt > 0.0:
-            raise ValueError(f"sample time must be positive, got {dt} s")
-        if not bandwidth_hz > 0.0:
-            raise ValueError(f"bandwidth must be positive, got {bandwidth_hz} Hz")
-        theta = math.exp(-2.0 * math.pi * bandwidth_hz * dt) if math.isfinite(bandwidth_hz) else 0.0
-        self.alpha = 1.0 - theta ** 3
-        self.beta = 1.5 * (1.0 - theta) ** 2 * (1.0 + theta)
-        self.gamma = (1.0 - theta) ** 3
-        self.dt = float(dt)
-        self.level = np.zeros(channels)
-        self.rate = np.zeros(channels)
-        self.curvature = np.zeros(channels)
-
-    def reset(self, level: np.ndarray, rate: np.ndarray | None = None) -> None:
-        """Start at ``level`` with ``rate`` (default 0) and no curvature."""
-        self.level[:] = level
-        self.rate[:] = 0.0 if rate is None else rate
-        self.curvature[:] = 0.0
-
-    def update(self, sample: np.ndarray) -> np.ndarray:
-        """Take a sample one ``dt`` after the previous one; returns the level (buffer)."""
-        dt = self.dt
-        predicted = self.level + dt * self.rate + (0.5 * dt * dt) * self.curvature
-        residual = np.asarray(sample, dtype=float) - predicted
-        self.level[:] = predicted + self.alpha * residual
-        self.rate += dt * self.curvature + (self.beta / dt) * residual
-        self.curvature += (2.0 * self.gamma / (dt * dt)) * residual
-        return self.level
-
-    def predict(self, steps: float = 1.0) -> np.ndarray:
-        """Extrapolated level ``steps`` samples after the last update (a new array)."""
-        s = steps * self.dt
-        return self.level + s * self.rate + (0.5 * s * s) * self.curvature
 
 
 class CriticalLowPass:

@@ -23,6 +23,14 @@ white noise on the load's highest modelled derivative (its rate of change for
 times the measurement noise's: with an ideal sensor the filter would have
 that bandwidth, like :class:`components.controller.filters.AlphaBetaTracker`;
 here the modes' dynamics are accounted for instead of read as load.
+
+A balance that averages its conversions (``BalanceParameters.average_over``)
+reads the mean of the bridges at the conversions of the window's last
+``average_over`` seconds, which must lie within one controller sample: the
+model then carries that mean as six more states, a linear function of the
+state at the sample's start and of the inertial wrench, and the measurement
+noise is that of the mean (the conversions' noise over the square root of
+their number).
 """
 from __future__ import annotations
 
@@ -31,7 +39,7 @@ import math
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from components.balance.core import BalanceParameters, second_order_zoh
+from components.balance.core import BalanceParameters, bridge_step, second_order_zoh
 
 __all__ = ["BalanceLoadObserver"]
 
@@ -99,14 +107,22 @@ class BalanceLoadObserver:
             for e in range(d, m):
                 f[12 + 6 * d:18 + 6 * d, 12 + 6 * e:18 + 6 * e] = np.eye(6) * self.dt ** (e - d) / math.factorial(e - d)
         calibration = np.asarray(balance.calibration, dtype=float) if balance.apply_calibration else np.eye(6)
-        c = np.zeros((6, size))
-        c[:, :6] = calibration
         noise = np.maximum(np.asarray(balance.noise_std, dtype=float), 1e-6)
+        averaged = balance.average_over > 0.0
+        if averaged:
+            f, g = self._averaging_model(balance, f, g, m)
+            noise = noise / math.sqrt(balance.readings_averaged)
+        bridges_size = size
+        size = f.shape[0]
+        c = np.zeros((6, size))
+        c[:, bridges_size:] = calibration if averaged else 0.0
+        if not averaged:
+            c[:, :6] = calibration
         # Process noise: white noise on the highest derivative, of the density q that gives an
         # ideal sensor's continuous Kalman filter the bandwidth w: q = w^(2m) r, r = noise^2 dt.
         w = 2.0 * math.pi * bandwidth_hz
         t = self.dt
-        q = np.zeros((size, size))
+        q = np.zeros((bridges_size, bridges_size))
         for k in range(6):
             density = w ** (2 * m) * noise[k] ** 2 * t
             idx = [12 + 6 * d + k for d in range(m)]
@@ -116,8 +132,11 @@ class BalanceLoadObserver:
                     pd, pe = m - 1 - d, m - 1 - e
                     q[idx[d], idx[e]] = density * t ** (pd + pe + 1) / ((pd + pe + 1) * math.factorial(pd)
                                                                      * math.factorial(pe))
+        q = np.pad(q, (0, size - bridges_size))
         q[:12, :12] = 1e-12 * np.eye(12)  # the bridges follow their model; a trace keeps the Riccati regular
+        q[bridges_size:, bridges_size:] = 1e-12 * np.eye(size - bridges_size)
         r = np.diag(noise ** 2)
+        self._noise_covariance = r
         p = solve_discrete_are(f.T, c.T, q, r)
         self.gain = p @ c.T @ np.linalg.inv(c @ p @ c.T + r)
         self._f, self._g, self._c = f, g, c
@@ -129,10 +148,55 @@ class BalanceLoadObserver:
         self._inertial_prev = np.zeros(6)
         self._input = np.zeros(12)
 
+    def _averaging_model(self, balance: BalanceParameters, f: np.ndarray, g: np.ndarray,
+                         m: int) -> tuple[np.ndarray, np.ndarray]:
+        """``f``, ``g`` extended by the mean of the bridges over the averaging window.
+
+        The sample is rebuilt conversion by conversion: within drive step ``i`` the
+        bridges see the load and the inertial wrench at its end, as in ``f`` and ``g``.
+        """
+        n, h = self.substeps, self.dt / self.substeps
+        per_step = balance.readings_per_step(h)
+        window = balance.readings_averaged
+        if window > n * per_step:
+            raise ValueError(f"load observer: the balance averages over {balance.average_over} s, longer than "
+                             f"the sample {self.dt} s")
+        a, b = bridge_step(balance, h / per_step)
+        size = f.shape[0]
+        state = np.zeros((12, size))  # bridges per unit state at the sample's start
+        state[:, :12] = np.eye(12)
+        known = np.zeros((12, 12))  # bridges per unit known input (I_prev, I)
+        mean_state, mean_known = np.zeros((6, size)), np.zeros((6, 12))
+        load = np.zeros((6, size))
+        inertial = np.zeros((6, 12))
+        conversion = 0
+        for i in range(1, n + 1):
+            load[:] = 0.0
+            for d in range(m):
+                load[:, 12 + 6 * d:18 + 6 * d] = np.eye(6) * ((i * h) ** d / math.factorial(d))
+            inertial[:, :6] = np.eye(6) * (1.0 - i / n)
+            inertial[:, 6:] = np.eye(6) * (i / n)
+            for _ in range(per_step):
+                state = a @ state - b @ load
+                known = a @ known + b @ inertial
+                conversion += 1
+                if conversion > n * per_step - window:
+                    mean_state += state[:6] / window
+                    mean_known += known[:6] / window
+        extended_f = np.zeros((size + 6, size + 6))
+        extended_f[:size, :size] = f
+        extended_f[size:, :size] = mean_state
+        extended_g = np.zeros((size + 6, 12))
+        extended_g[:size] = g
+        extended_g[size:] = mean_known
+        return extended_f, extended_g
+
     def reset(self, reading: np.ndarray, load: np.ndarray) -> None:
         """Start at rest: the bridges settled on ``reading``, the load ``load`` and no rate."""
         self.state[:] = 0.0
         self.state[:6] = self._interaction @ np.asarray(reading, dtype=float)
+        if self.state.size > 12 + 6 * self.order:  # the bridges' mean over the averaging window
+            self.state[12 + 6 * self.order:] = self.state[:6]
         self.level[:] = load
         self._inertial_prev[:] = np.asarray(reading, dtype=float) + np.asarray(load, dtype=float)
 
