@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real, String
 
 from components.aero.core import (
@@ -16,15 +18,21 @@ from components.aero.core import (
     FlowConditions,
 )
 from components.aero.tables import DEFAULT_TABLE_PATH, CoefficientTable
+from components.common.exchange import FastExchangeMixin
 
 _STORE_INPUTS = ["pose[4]", "pose[5]", "pose[6]", "vel[1]", "vel[2]", "vel[3]"]
+
+
+def _mark_dirty(slave: "MssAero") -> None:
+    """An input was written: the outputs are recomputed at the next read."""
+    slave._dirty = True
 
 
 def _names(base: str, n: int) -> list[str]:
     return [f"{base}[{i}]" for i in range(1, n + 1)]
 
 
-class MssAero(Fmi2Slave):
+class MssAero(FastExchangeMixin, Fmi2Slave):
     """Aerodynamic loads on the store (DATCOM tables) and on MSS links 3 and 4.
 
     Inputs are the store pose and velocity in tunnel axes (``pose`` = x, y, z, yaw,
@@ -75,13 +83,13 @@ class MssAero(Fmi2Slave):
         self.link3_length_offset = 0.0
         self.table_file = ""
         self.interpolation = "linear"
-        # Python lists, not numpy arrays: the getters and setters run per scalar per step
-        self._pose = [0.0] * 6
-        self._vel = [0.0] * 6
-        self._q = [0.0] * 6
-        self._f_store = [0.0] * 6
-        self._f_link3 = [0.0] * 3
-        self._f_link4 = [0.0] * 3
+        # array signals, exchanged one array at a time (FastExchangeMixin)
+        self._pose = np.zeros(6)
+        self._vel = np.zeros(6)
+        self._q = np.zeros(6)
+        self._f_store = np.zeros(6)
+        self._f_link3 = np.zeros(3)
+        self._f_link4 = np.zeros(3)
         self._alpha = 0.0
         self._beta = 0.0
         self._dynamic_pressure = 0.0
@@ -110,24 +118,20 @@ class MssAero(Fmi2Slave):
             description="Table interpolation: linear (as the thesis) or pchip (continuous slopes, no overshoot)",
             **par))
 
-        for base, buffer, what in (("pose", self._pose, "Store pose x, y, z, yaw, pitch, roll (tunnel axes)"),
-                                   ("vel", self._vel, "Store CG velocity and angular velocity (tunnel axes)"),
-                                   ("q", self._q, "MSS joint positions (q[3] prismatic, m)")):
-            for i, name in enumerate(_names(base, 6)):
-                self.register_variable(Real(
-                    name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
-                    description=f"{what}, component {i + 1}",
-                    getter=lambda b=buffer, i=i: b[i],
-                    setter=lambda v, b=buffer, i=i: self._set_input(b, i, v)))
+        for base, attr, what in (("pose", "_pose", "Store pose x, y, z, yaw, pitch, roll (tunnel axes)"),
+                                 ("vel", "_vel", "Store CG velocity and angular velocity (tunnel axes)"),
+                                 ("q", "_q", "MSS joint positions (q[3] prismatic, m)")):
+            self.register_real_array(base, attr, [f"{what}, component {i + 1}" for i in range(6)],
+                                     on_write=_mark_dirty, causality=Fmi2Causality.input,
+                                     variability=Fmi2Variability.continuous)
 
         out = dict(causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
                    initial=Fmi2Initial.exact)
         for base, attr, n, what in (("f_store", "_f_store", 6, "Store wrench Fx, Fy, Fz, Mx, My, Mz (body axes)"),
                                     ("f_link3", "_f_link3", 3, "Drag force on link 3 (tunnel axes)"),
                                     ("f_link4", "_f_link4", 3, "Drag force on link 4 (tunnel axes)")):
-            for i, name in enumerate(_names(base, n)):
-                self.register_variable(Real(name, description=f"{what}, component {i + 1}",
-                                            getter=lambda a=attr, i=i: self._read(a)[i], **out))
+            self.register_real_array(base, lambda slave, a=attr: slave._read(a),
+                                     [f"{what}, component {i + 1}" for i in range(n)], **out)
         for name, what in (("alpha", "Angle of attack"), ("beta", "Sideslip angle"),
                            ("dynamic_pressure", "Dynamic pressure of the flow relative to the store")):
             self.register_variable(Real(name, description=what,
@@ -137,11 +141,6 @@ class MssAero(Fmi2Slave):
             "out_of_table", description="Incidence or Mach number outside the table (coefficients clamped)",
             getter=lambda: bool(self._read("_out_of_table")),
             causality=Fmi2Causality.output, variability=Fmi2Variability.discrete, initial=Fmi2Initial.exact))
-
-    def _set_input(self, buffer: list[float], index: int, value: float) -> None:
-        if buffer[index] != value:
-            buffer[index] = value
-            self._dirty = True
 
     def _table_path(self) -> Path:
         if self.table_file:
@@ -163,15 +162,15 @@ class MssAero(Fmi2Slave):
         return self.__dict__[attribute]
 
     def _recompute(self) -> None:
-        data = self._core.compute_pose(self._pose, self._vel)
-        self._f_store[:] = data.wrench.tolist()
+        pose = self._pose.tolist()
+        data = self._core.compute_pose(pose, self._vel.tolist())
+        self._f_store[:] = data.wrench
         self._alpha, self._beta = data.alpha, data.beta
         self._dynamic_pressure = data.dynamic_pressure
         self._out_of_table = data.out_of_table
         if self.enable_links:
-            f3, f4 = self._core.link_drag(self._pose[3], self._pose[4],
-                                          self._q[2] + self.link3_length_offset)
-            self._f_link3[:], self._f_link4[:] = f3.tolist(), f4.tolist()
+            f3, f4 = self._core.link_drag(pose[3], pose[4], float(self._q[2]) + self.link3_length_offset)
+            self._f_link3[:], self._f_link4[:] = f3, f4
         else:
             self._f_link3[:] = (0.0, 0.0, 0.0)
             self._f_link4[:] = (0.0, 0.0, 0.0)

@@ -30,6 +30,7 @@ import numpy as np
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
 
 from components.balance.core import BalanceCore, BalanceParameters
+from components.common.exchange import FastExchangeMixin
 from components.common.fmu_state import CoreStateMixin
 from components.balance.sizing import CHANNELS
 
@@ -41,7 +42,7 @@ def _per_channel(name: str, unit: str | None) -> dict[str, str]:
     return {f"{name}[{i + 1}]": units[i] for i in range(6)}
 
 
-class MssBalance(CoreStateMixin, Fmi2Slave):
+class MssBalance(FastExchangeMixin, CoreStateMixin, Fmi2Slave):
     """Six-component internal strain-gauge balance of the MSS."""
 
     dependencies = {"w_meas": [], "overload": []}
@@ -103,23 +104,19 @@ class MssBalance(CoreStateMixin, Fmi2Slave):
             "w_true", self._w_true,
             dict(causality=Fmi2Causality.input, variability=Fmi2Variability.continuous),
             "true interface wrench, balance axes")
-        for i in range(6):
-            self.register_variable(Real(
-                f"w_meas[{i + 1}]", causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                initial=Fmi2Initial.exact, getter=lambda i=i: float(self._core.measured[i]),
-                description=f"measured wrench, balance axes, {CHANNELS[i]} [{_LOAD_UNITS[i]}]"))
+        self.register_real_array(
+            "w_meas", "_core.measured",
+            [f"measured wrench, balance axes, {CHANNELS[i]} [{_LOAD_UNITS[i]}]" for i in range(6)],
+            causality=Fmi2Causality.output, variability=Fmi2Variability.continuous, initial=Fmi2Initial.exact)
         self.register_variable(Boolean(
             "overload", causality=Fmi2Causality.output, variability=Fmi2Variability.discrete,
             initial=Fmi2Initial.exact, getter=lambda: self._core.overload,
             description="some channel exceeded its range since the start (latched): the test is invalid"))
 
     def _register_channels(self, name: str, values: np.ndarray, kind: dict, description: str) -> None:
-        for i in range(6):
-            unit = self.units.get(f"{name}[{i + 1}]", "")
-            self.register_variable(Real(
-                f"{name}[{i + 1}]", **kind, description=f"{description}, {CHANNELS[i]} [{unit}]",
-                getter=lambda i=i: float(values[i]),
-                setter=lambda value, i=i: values.__setitem__(i, value)))
+        self.register_real_array(
+            name, lambda slave, b=values: b,
+            [f"{description}, {CHANNELS[i]} [{self.units.get(f'{name}[{i + 1}]', '')}]" for i in range(6)], **kind)
 
     def _parameters(self) -> BalanceParameters:
         defaults = BalanceParameters.default()
