@@ -70,7 +70,24 @@ _PORT = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\.(.+?)\s*$")
 _SLICE = re.compile(r"^(.*)\[(\d+):(\d+)\]$")
 _MAX_NODES = 2_000_000
 
-_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """The safe loader, with YAML 1.2's floats: ``1e-3`` is a number (YAML 1.1 wants ``1.0e-3``)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
+
+
+def yaml_scalar(text: str) -> Any:
+    """A value written on the command line, read as a scenario file reads it (numbers, booleans, strings)."""
+    try:
+        return yaml.load(text, Loader=_Loader)
+    except yaml.YAMLError:
+        return text.strip()
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,19 @@ results: {every: 10, mat: true}
 """
 
 
+def test_exponents_without_a_decimal_point_are_numbers():
+    """YAML 1.1 reads 1e-3 as a string; scenario files read it as YAML 1.2 does, a number."""
+    from cosim.linear.variants import parse_parameter_overrides
+    from cosim.scenario import yaml_scalar
+
+    s = parse_scenario("experiment: {start: 0, stop: 1e-1, step: 1e-3}\n"
+                       "components:\n  a: {fmu: a.fmu, parameters: {k: -5E+2, q0: [2e-4, 1.5e3], name: e5}}\n")
+    assert s.experiment.step == 1e-3 and s.experiment.n_steps == 100
+    assert s.components["a"].parameters == {"k": -500.0, "q0": [2e-4, 1500.0], "name": "e5"}
+    assert yaml_scalar("5e-4") == 5e-4 and yaml_scalar("true") is True and yaml_scalar("abc") == "abc"
+    assert parse_parameter_overrides(["b.average_over=5e-4"]) == {"b": {"average_over": 5e-4}}
+
+
 def test_good_scenario_parses_completely():
     s = parse_scenario(GOOD.lstrip("\n"))
     assert s.experiment.algorithm == "jacobi"

@@ -14,7 +14,7 @@ from dataclasses import replace
 from typing import Mapping
 
 from ..errors import ScenarioError
-from ..scenario import Scenario
+from ..scenario import Scenario, yaml_scalar
 from ..time import to_ns
 
 __all__ = ["with_steps", "parse_step_overrides", "with_parameters", "parse_parameter_overrides"]
@@ -97,19 +97,13 @@ def parse_parameter_overrides(texts: list[str] | tuple[str, ...]) -> dict[str, d
     ScenarioError
         For a text that is not ``COMPONENT.PARAMETER=VALUE``.
     """
-    import yaml
-
     out: dict[str, dict[str, object]] = {}
     for text in texts:
         target, sep, value = text.partition("=")
         comp, dot, name = target.strip().partition(".")
         if not sep or not dot or not comp or not name or not value.strip():
             raise ScenarioError(f"--set '{text}': write COMPONENT.PARAMETER=VALUE")
-        try:
-            parsed = yaml.safe_load(value)
-        except yaml.YAMLError:
-            parsed = value.strip()
-        out.setdefault(comp, {})[name.strip()] = parsed
+        out.setdefault(comp, {})[name.strip()] = yaml_scalar(value)
     return out
 
 
