@@ -43,10 +43,16 @@
 # `balance_average_over`).
 #
 # Load estimate: a Kalman observer of the load, the balance's modes and the
-# averaged reading (`load_observer: 2`, 80 Hz), which reads the balance's
+# averaged reading (`load_observer: 2`, 60 Hz), which reads the balance's
 # ringing as ringing, not as load; the drag on links 3 and 4 is compensated from the rig's own
 # drag model (`link_drag_model`), since the observer alone lags its kink where
 # the store's pitch and yaw pass through zero (late in the run).
+#
+# Aerodynamic prediction (`aero_model: 0.9`): the pre-test prediction of the
+# store's aerodynamics, here the tables with every coefficient 10 % low, evaluated
+# at the pose and velocity the controller computes from q, qd; the observer
+# estimates only what the prediction misses, which changes slowly where the
+# load's rate turns (beta through -10 deg near 80 ms).
 #
 # Components are listed so that the master steps them controller -> act1..act6
 # -> plant -> aero -> balance -> freeflight (see `cosim validate`): the
@@ -116,12 +122,14 @@ components:
       law: 1
       store_mass_model: 5.5
       base_z: 0.0
-      aero_filter_hz: 80.0
+      aero_filter_hz: 60.0
       load_observer: 2
       balance_reading_period: 2.5e-4
       balance_average_over: 1.0e-3
       link_drag_model: 1.0
       mach: 0.2
+      aero_model: 0.9
+      aero_model_interpolation: pchip
       disturbance_filter_hz: 100.0
       friction_model: 0.8
       actuator_lag: true

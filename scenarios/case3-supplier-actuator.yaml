@@ -120,12 +120,14 @@ components:
       law: 1
       store_mass_model: 5.5
       base_z: 0.0
-      aero_filter_hz: 80.0
+      aero_filter_hz: 60.0
       load_observer: 2
       balance_reading_period: 2.5e-4
       balance_average_over: 1.0e-3
       link_drag_model: 1.0
       mach: 0.2
+      aero_model: 0.9
+      aero_model_interpolation: pchip
       disturbance_filter_hz: 100.0
       friction_model: 0.8
       actuator_lag: true

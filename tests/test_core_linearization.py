@@ -85,9 +85,30 @@ def test_controller_step_map_matches_its_pulses_and_does_not_depend_on_the_horiz
     # every model in the loop is exact or exactly linear: the horizon no longer moves the poles
     rho_short, rho_long = np.abs(short.poles).max(), np.abs(long.poles).max()
     assert abs(rho_short - rho_long) < 1e-8
-    # the identified controller (horizon 32) agrees with it in the moment loop's crossover band
-    identified = linearize(case3, at=0.01, perturbation=Perturbation(horizon=32),
-                           hook_modules=[], use_hooks=False).components["controller"]
+
+
+
+def test_controller_step_map_agrees_with_the_identified_controller(case3):
+    """An independent check: the ERA fit of the pulses, on a controller it fits well.
+
+    With the aerodynamic prediction on (``aero_model``), the identification of
+    the pulses drops states and misses the 20 Hz response by 14 %, while the
+    exact step map still meets the pulses over its first steps (test above);
+    the comparison is made without it.
+    """
+    from cosim.linear import Perturbation, with_parameters
+    from cosim.linear.components import linearize_component
+    from cosim.linear.operating import OperatingPoint, system_of
+
+    import components.controller.linearization  # noqa: F401  (registers the hook)
+
+    system = system_of(with_parameters(case3, {"controller": {"aero_model": 0.0}}))
+    reads = [c.src.name for c in system.connections if c.src_comp == "controller"]
+    with OperatingPoint(system, 0.01) as op:
+        component, slave = system.components["controller"], op.slaves["controller"]
+        ctrl = linearize_component(component, slave, Perturbation(horizon=32), True, reads)
+        identified = linearize_component(component, slave, Perturbation(horizon=32), False, reads)
+    assert ctrl.method == "analytic" and identified.method == "identified"
     j, i = ctrl.inputs.index("w_meas[5]"), ctrl.outputs.index("tau[5]")
 
     def gain(model, f):  # of the step map: w_k = Cw x_k + Dw u_k, x_k+1 = A x_k + B u_k

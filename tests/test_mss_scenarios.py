@@ -72,13 +72,13 @@ def test_case3_realistic_follows_the_free_flight_within_15_mm_and_bounds_the_for
     assert position_error(r).max() <= 0.015
     # Store mass weighed by the tare, demand ramps under the ramped load, PCHIP tables, the
     # balance averaging 4 conversions per sample, the load observed with the balance's modes and
-    # the averaging at 80 Hz, the link drag modelled: Fx meets the 0.8 N target; Fy and Fz keep
-    # 1.0-1.2 N where the load's rate turns (beta through -10 deg at 80 ms), about as much
-    # without the balance noise (the estimate's lag and the error within each sample); the
-    # moments keep the rotational-inertia error ringing the balance's moment modes.
+    # the averaging at 60 Hz, the link drag modelled, the load predicted from the tables 10 % low:
+    # Fx and Fy meet the 0.8 N target; Fz reaches it in the first 10 ms, where the rotational
+    # inertia, believed 10 % high, rings the balance's moment modes and, through the arm, the
+    # store's linear acceleration.
     force = force_error(r)
-    assert force[0] <= 0.8  # N (0.70)
-    assert force[:3].max() <= 1.3  # N (1.19 against the 0.8 N target)
+    assert force[:2].max() <= 0.8  # N (0.61, 0.67)
+    assert force[:3].max() <= 0.85  # N (0.80 against the 0.8 N target)
     assert force[3:].max() <= 2.8  # N m (2.60)
 
 

@@ -28,6 +28,10 @@ A wind-off tare ``w_tare[1..6]`` (not all zero) weighs the store: the model
 then takes the weighed mass, keeps the believed rotational inertia, and the
 initial load ``w_aero0`` is corrected to the weighed store
 (:func:`components.controller.captive.weigh_with_tare`).
+``aero_model`` > 0 gives the free-flight law a prediction of the store's
+aerodynamic load, the packaged tables (``aero_model_interpolation``) with
+every coefficient scaled by ``aero_model``, at tunnel Mach ``mach``
+(:mod:`components.controller.aero_model`).
 getFMUstate/setFMUstate save the laws' internal state.
 """
 
@@ -37,13 +41,14 @@ import math
 from dataclasses import replace
 
 import numpy as np
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
 from components.actuator.sizing import joint_sizing
 from components.balance.core import BalanceCore, BalanceParameters
 from components.common.fmu_state import CoreStateMixin
 from components.common.tunnel import GRAVITY, MSS_BASE_POSITION
+from components.controller.aero_model import AeroLoadModel
 from components.controller.captive import weigh_with_tare
 from components.controller.core import (
     LAW_FREE_FLIGHT,
@@ -92,7 +97,7 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
         "store_mass_model": "kg", "base_z": "m", "release_time": "s",
         "ejector_force": "N", "ejector_start": "s", "ejector_duration": "s",
         "derivative_time": "s", "aero_filter_hz": "Hz", "disturbance_filter_hz": "Hz", "hold_hz": "Hz",
-        "friction_model": "1", "link_drag_model": "1", "mach": "1", "lag_compensation": "1",
+        "friction_model": "1", "link_drag_model": "1", "mach": "1", "lag_compensation": "1", "aero_model": "1",
         "balance_reading_period": "s", "balance_average_over": "s",
         **_units("kp", ("1",) * 6), **_units("ki", ("1/s",) * 6), **_units("kd", ("s",) * 6),
         **_units("actuator_bandwidth_hz", ("Hz",) * 6),
@@ -124,6 +129,8 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
         self.hold_hz = defaults.hold_hz
         self.friction_model = 0.0
         self.link_drag_model = 0.0
+        self.aero_model = 0.0
+        self.aero_model_interpolation = "pchip"
         self.mach = 0.0
         self.actuator_lag = False
         self.lag_compensation = defaults.lag_compensation
@@ -158,7 +165,9 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
             ("friction_model", "Free-flight law: believed joint friction as a fraction of the plant's default friction"),
             ("link_drag_model", "Free-flight law: believed drag on links 3 and 4 as a fraction of the aerodynamic "
                                 "module's (0: none, left to the disturbance observer)"),
-            ("mach", "Free-flight law: tunnel Mach number at sea level, for the link drag model"),
+            ("aero_model", "Free-flight law: predicted aerodynamic coefficients of the store as a fraction of the "
+                           "tables' (0: no prediction; the load estimate is then all the observer's)"),
+            ("mach", "Free-flight law: tunnel Mach number at sea level, for the link drag and aerodynamic models"),
             ("lag_compensation", "Free-flight law: 0 none, 1 dead-beat inversion of the believed actuator lag"),
             ("balance_reading_period", "Free-flight law: believed conversion interval of the balance's averaging "
                                        "acquisition (the balance's reading_period)"),
@@ -166,6 +175,9 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
                                      "average_over; 0: one conversion per step)"),
         ):
             self.register_variable(Real(name, **fixed, description=text))
+        self.register_variable(String("aero_model_interpolation", **fixed,
+                                      description="Free-flight law: interpolation of the predicted aerodynamic "
+                                                  "tables, linear or pchip"))
         for name, text in (
             ("computed_torque", "Thesis law: add the RNEA feedforward of gravity and velocity terms"),
             ("differentiate_positions", "Thesis law: feedforward rates by differentiating q (thesis Section 4.3.2)"),
@@ -311,8 +323,12 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
                 believed = self._believed_balance()
                 observer = BalanceLoadObserver(believed, dt, int(self.drive_substeps), float(self.aero_filter_hz),
                                                int(self.load_observer))
+            prediction = None
+            if float(self.aero_model) > 0.0 and float(self.mach) > 0.0:
+                prediction = AeroLoadModel(ArmModel(store, base_position=base), float(self.mach),
+                                           float(self.aero_model), str(self.aero_model_interpolation))
             law = FreeFlightLaw(mechanism, settings, dt, [joint_sizing(j).geometry for j in range(1, 7)],
-                                self._balance(), drag, observer)
+                                self._balance(), drag, observer, prediction)
         else:
             raise ValueError(f"law must be {LAW_THESIS} (thesis) or {LAW_FREE_FLIGHT} (free flight), got {law_kind}")
         profile = WrenchProfile(float(self.release_time), float(self.ejector_force),

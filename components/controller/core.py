@@ -46,7 +46,11 @@ Free-flight law (this project)
        efforts needed at the start and at the predicted end of the sample,
        for drives stepped faster than the controller, under the tracked load
        ramped over the sample likewise, and (``extrapolate_acceleration``)
-       step 1 uses the acceleration at the instant of the reading.
+       step 1 uses the acceleration at the instant of the reading;
+    8. optionally a prediction of the aerodynamic load from the store's pose
+       and velocity (``aero_model``) is met at the states the ramp passes
+       through, and the tracker or observer of step 2 estimates only what the
+       prediction misses.
 
     The reference is re-anchored on the measured store state every sample:
     there is no separate virtual trajectory for the arm to track, because a
@@ -356,6 +360,13 @@ class FreeFlightLaw:
         Estimates the load together with the sensor's states from the reading
         and the inertial wrench (:mod:`components.controller.load_observer`),
         in place of the tracker fed through ``sensor_model``.
+    aero_model : object, optional
+        A prediction of the aerodynamic load as a function of the joint
+        positions and rates, ``load(q, qd) -> array`` in task coordinates
+        (e.g. :class:`components.controller.aero_model.AeroLoadModel`). The
+        load tracker or observer then estimates the residual, the measured
+        load minus the prediction, and the efforts meet the prediction at the
+        states the sample's ramp passes through.
 
     Attributes
     ----------
@@ -369,8 +380,9 @@ class FreeFlightLaw:
 
     def __init__(self, mechanism: Mechanism, settings: FreeFlightSettings, dt: float,
                  actuator_geometries: Sequence | None = None, sensor_model=None,
-                 disturbance_model=None, load_observer=None) -> None:
+                 disturbance_model=None, load_observer=None, aero_model=None) -> None:
         n = mechanism.n
+        self.aero_model = aero_model
         self.sensor_model = sensor_model
         self.disturbance_model = disturbance_model
         self.mechanism = mechanism
@@ -416,6 +428,7 @@ class FreeFlightLaw:
         self._inertial_valid = False
         self._load_start = np.zeros(n)
         self._load_end = np.zeros(n)
+        self._model_read = np.zeros(n)  # predicted load of the last reading (pose one drive step before it)
         # The plant takes a new aerodynamic load at every drive step: the reading at the end of a
         # sample shows the load of its last drive step, the next sample meets on average the load
         # (n + 1) / (2 n) samples later (1 for one drive step per sample). `load_estimate` is that
@@ -429,7 +442,7 @@ class FreeFlightLaw:
         self.delivered[:] = delivered
 
     _ARRAYS = ("load_estimate", "delivered", "qdd_ref", "_q_prev", "_friction_next", "demand_rate", "_qdd_mean",
-               "_inertial_prev")
+               "_inertial_prev", "_model_read")
 
     def get_state(self) -> dict:
         """Snapshot of everything :meth:`step` changes (copies)."""
@@ -476,6 +489,11 @@ class FreeFlightLaw:
         q = np.asarray(q, dtype=float)
         qd = np.asarray(qd, dtype=float)
         if self._qd_prev is None:
+            if self.aero_model is not None:
+                # At rest the pose one drive step back is the present one; the tracked load becomes
+                # the residual of the prediction.
+                self._model_read[:] = self.aero_model.load(q, qd)
+                self.aero.level[:] -= self._model_read
             if self.load_observer is not None:
                 self.load_observer.reset(w, self.aero.level.copy())
             elif self.sensor_model is not None:
@@ -493,6 +511,8 @@ class FreeFlightLaw:
         else:
             self._observe(q, qd, w)
         self.load_estimate[:] = self.aero.predict(self._load_horizon)
+        if self.aero_model is not None and self.settings.drive_substeps == 1:
+            self.load_estimate += self.aero_model.load(q, qd)  # the plant holds the present pose's load
         self._released_history = [self._released_history[1], bool(released)]
         if self.settings.drive_substeps > 1:
             return self._ramp(q, qd, w_des, released)
@@ -525,8 +545,16 @@ class FreeFlightLaw:
         load0, load1 = self._load_start, self._load_end
         load0[:] = self.aero.level
         load1[:] = self.aero.predict(1.0)
+        model = self.aero_model
+        if model is not None:
+            load0 += self._model_read
+            residual_end = load1.copy()
         qdd0 = self._reference(q, qd, w_des, released, load0)
         self.qdd_ref[:] = qdd0
+        if model is not None:
+            # The end of the sample meets the load of the pose one drive step before it.
+            s = dt - dt / self.settings.drive_substeps
+            load1[:] = residual_end + model.load(q + s * qd + 0.5 * s * s * qdd0, qd + s * qdd0)
         start = mech.inverse_dynamics(q, qd, qdd0, load0)
         friction0 = self.friction_effort(qd)
         start -= friction0 + self.disturbance
@@ -536,6 +564,11 @@ class FreeFlightLaw:
         q1 = q + dt * qd + 0.5 * dt * dt * qdd0
         qd1 = qd + dt * qdd0
         qdd1 = self._reference(q1, qd1, w_des, released, load1)
+        if model is not None:
+            jerk = (qdd1 - qdd0) / dt
+            load1[:] = residual_end + model.load(q + s * qd + 0.5 * s * s * qdd0 + s ** 3 / 6.0 * jerk,
+                                                 qd + s * qdd0 + 0.5 * s * s * jerk)
+            self.load_estimate[:] = load0 + self._load_horizon * (load1 - load0)
         q1 = q + dt * qd + dt * dt * (qdd0 / 3.0 + qdd1 / 6.0)
         qd1 = qd + 0.5 * dt * (qdd0 + qdd1)
         qdd1 = self._reference(q1, qd1, w_des, released, load1)
@@ -563,13 +596,19 @@ class FreeFlightLaw:
             self._qdd_mean_valid = True
         mech.update(q, qd, end_qdd)
         inertial = mech.inertial_wrench()
+        model = self._model_read
+        if self.aero_model is not None:
+            # The reading shows the load the plant held over the last drive step: that of the pose
+            # one drive step before the reading.
+            h = dt / self.settings.drive_substeps
+            model[:] = self.aero_model.load(q - h * qd + 0.5 * h * h * end_qdd, qd - h * end_qdd)
         if self.load_observer is not None:
-            measured_load = self.load_observer.update(inertial, w).copy()
+            measured_load = self.load_observer.update(inertial - model, w) + model
         else:
             if self.sensor_model is not None:
                 inertial = self._sense(inertial)
             measured_load = inertial - w
-            self.aero.update(measured_load)
+            self.aero.update(measured_load - model)
         q_taken = 0.5 * (q + self._q_prev) if self.settings.midpoint else q
         if self.settings.midpoint:
             effort_taken = mech.inverse_dynamics(q_taken, 0.5 * (qd + self._qd_prev), qdd, measured_load)
