@@ -33,15 +33,16 @@ def test_serialized_states_keep_arrays_tuples_and_dataclasses():
 
 def test_state_vector_takes_the_real_numbers_and_puts_them_back():
     template = {"arr": np.array([1.0, 2.0]), "pair": (3.0, np.array([4.0])), "mode": True, "count": 7,
-                "gone": None, "nested": [{"f": 5.0}]}
+                "gone": None, "nested": [{"f": 5.0}], "held": _Held(np.array([6.0]), False)}
     vec = StateVector(template)
-    assert len(vec) == 5
+    assert len(vec) == 6
     x = vec.values(template)
-    assert x.tolist() == [1.0, 2.0, 3.0, 4.0, 5.0]
+    assert x.tolist() == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
     other = vec.state(x * 10.0)
     assert isinstance(other["pair"], tuple) and other["mode"] is True and other["count"] == 7
-    assert vec.values(other).tolist() == [10.0, 20.0, 30.0, 40.0, 50.0]
-    assert template["arr"].tolist() == [1.0, 2.0]  # the template is left alone
+    assert isinstance(other["held"], _Held) and other["held"].flag is False
+    assert vec.values(other).tolist() == [10.0, 20.0, 30.0, 40.0, 50.0, 60.0]
+    assert template["arr"].tolist() == [1.0, 2.0] and template["held"].x.tolist() == [6.0]  # left alone
 
 
 def test_minimal_drops_what_the_inputs_do_not_reach_or_the_outputs_do_not_see():

@@ -363,6 +363,30 @@ def test_analytic_hook_is_used_and_checked(cfmu, scenario):
         unregister_hook("Lag")
 
 
+@pytest.mark.parametrize("at, read_at", [(0.4, 0.5), (0.5, 0.7)], ids=["ctrl-steps-at-T", "ctrl-steps-after"])
+def test_operating_point_gives_each_component_the_inputs_of_its_next_step(cfmu, scenario, at, read_at):
+    """A controller stepping every 0.2 s holds at T the input of its last step; it is given that of its next.
+
+    Gauss-Seidel, plant first: the controller stepping at t reads the plant's
+    output at t + 0.1 (the plant has stepped), ``read_at``.
+    """
+    from cosim.linear.operating import OperatingPoint, system_of
+
+    cfmu("Lag", as_="lag.fmu")
+    cfmu("Gain", as_="gain.fmu")
+    path = scenario(LAG_LOOP.format(h=0.1, hc=0.2, k=5.0).replace("{fmu: lag.fmu}", "{fmu: lag.fmu, parameters: {x0: 1.0}}"))
+    r = simulate(path).results
+    y_at = {round(float(t), 9): float(v) for t, v in zip(r.time, r["plant.y"])}
+    system = system_of(path)
+    with OperatingPoint(system, at) as op:
+        ctrl, plant = op.slaves["ctrl"], op.slaves["plant"]
+        u = ctrl.get_value(system.components["ctrl"].variable("u"))
+        assert u == y_at[read_at] and u != y_at[round(read_at - 0.2, 9)]
+        # the states are those at T: the plant's output and every slave's time
+        assert plant.get_value(system.components["plant"].variable("y")) == y_at[at]
+        assert plant.time == pytest.approx(at) and ctrl.time == pytest.approx(read_at - 0.1)  # its next step
+
+
 def test_installed_packages_declare_their_hook_modules():
     from cosim.linear.hooks import installed_hook_modules, load_hook_modules
 

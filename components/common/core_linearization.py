@@ -28,6 +28,7 @@ below 1e-5 rad/s), large enough for the rounding of efforts of 1e3 N m.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from typing import Any, Callable
 
@@ -45,7 +46,7 @@ RELATIVE = 1e-7
 
 
 class StateVector:
-    """The real numbers of a nested state (dicts, lists, tuples, float arrays) as one vector.
+    """The real numbers of a nested state (dicts, lists, tuples, dataclasses, float arrays) as one vector.
 
     Booleans, integers, strings and ``None`` are left alone: they are modes
     and flags, not states a small perturbation moves.
@@ -67,6 +68,9 @@ class StateVector:
                 self._slots.extend((path, i) for i in range(obj.size))
         elif isinstance(obj, float):
             self._slots.append((path, None))
+        elif dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+            for f in dataclasses.fields(obj):
+                self._walk(getattr(obj, f.name), path + (f.name,))
         elif isinstance(obj, dict):
             for key, value in obj.items():
                 self._walk(value, path + (key,))
@@ -80,7 +84,7 @@ class StateVector:
     @staticmethod
     def _get(obj: Any, path: tuple) -> Any:
         for key in path:
-            obj = obj[key]
+            obj = getattr(obj, key) if dataclasses.is_dataclass(obj) and not isinstance(obj, type) else obj[key]
         return obj
 
     def values(self, state: Any) -> np.ndarray:
@@ -103,24 +107,27 @@ class StateVector:
 
 
 def _thaw(obj: Any) -> Any:
-    """Tuples as lists, so that their items can be replaced."""
-    if isinstance(obj, tuple):
-        return [_thaw(x) for x in obj]
-    if isinstance(obj, list):
+    """Tuples as lists and dataclasses as dicts, so that their items can be replaced."""
+    if isinstance(obj, (tuple, list)):
         return [_thaw(x) for x in obj]
     if isinstance(obj, dict):
         return {k: _thaw(v) for k, v in obj.items()}
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: _thaw(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
     return obj
 
 
 def _freeze(obj: Any, like: Any) -> Any:
-    """Lists back to tuples where the template has tuples."""
+    """Lists back to tuples and dicts back to dataclasses where the template has them."""
     if isinstance(like, tuple):
         return tuple(_freeze(x, y) for x, y in zip(obj, like))
     if isinstance(like, list):
         return [_freeze(x, y) for x, y in zip(obj, like)]
     if isinstance(like, dict):
         return {k: _freeze(obj[k], like[k]) for k in like}
+    if dataclasses.is_dataclass(like) and not isinstance(like, type):
+        return dataclasses.replace(like, **{f.name: _freeze(obj[f.name], getattr(like, f.name))
+                                            for f in dataclasses.fields(like) if f.init})
     return obj
 
 

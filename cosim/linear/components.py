@@ -201,8 +201,9 @@ class ComponentModel:
         return d
 
 
-_MODEL_CHECK_STEPS = 4
-"""Steps of the identified response an analytic or derivative model is checked on."""
+_MODEL_CHECK_STEPS = 1
+"""Steps of the identified response an analytic or derivative model is checked on: the first,
+whose response a moving operating point has had the least time to change."""
 
 
 def signal_name(component: str, variable: str) -> str:
@@ -436,10 +437,10 @@ def _from_model(A, B, C, D, dt: float, component: Component, h: float, measured,
         consistency = float(np.max(error[:first], initial=0.0))
         drift = float(np.max(error, initial=0.0))
         if consistency > perturbation.tolerance:
-            warnings.append(f"{source} differs from the identified step response by "
-                            f"{consistency:.2g} (relative) over its first {first} steps")
+            warnings.append(f"{source} differs from the identified response to a pulse by "
+                            f"{consistency:.2g} (relative) at the first step")
         elif drift > perturbation.tolerance:
-            warnings.append(f"{source} agrees with the identified step response over its first {first} steps "
+            warnings.append(f"{source} agrees with the identified response to a pulse at the first step "
                             f"({consistency:.2g}) and departs from it by {drift:.2g} within {len(measured)} "
                             f"steps: the operating point moves, and a model frozen at it drifts")
     return (Ad, Bd, Cw, Dw), (Ad, Bd, C, D), continuous, consistency, 0.0, warnings

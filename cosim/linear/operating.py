@@ -10,11 +10,23 @@ itself are not applied: they are what happens *after* the operating point
 
 No stop time is given to the FMUs, since identifying a component steps it
 beyond ``T``.
+
+At ``T`` each slave still holds the inputs of its last step: a controller
+sampled every 1 ms holds those of ``T - 1 ms``, and a component later in the
+stepping order will read outputs that earlier components compute at ``T``.
+The operating point is the trajectory, so each component is given the inputs
+it reads at its first step from ``T`` on: one period of the schedule is run
+from the saved states, the inputs recorded, the states restored and the
+recorded inputs set.  (Perturbing a component around stale inputs takes its
+step map off the trajectory; in the MSS that made up slow unstable modes.)
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
+
+import numpy as np
 
 from ..algorithm import FixedStepAlgorithm
 from ..errors import ScenarioError
@@ -84,6 +96,7 @@ class OperatingPoint:
         try:
             self._setup()
             self._run()
+            self._settle_inputs()
         except BaseException:
             self.close()
             raise
@@ -106,6 +119,34 @@ class OperatingPoint:
             if self.algorithm.step(k):
                 raise LinearizationError(f"a component asked to end the simulation at t={to_seconds(t_ns):g} s, "
                                          f"before the operating point {self.time:g} s")
+
+    def _settle_inputs(self) -> None:
+        """Give every component the inputs it reads at its first step from ``time`` on."""
+        alg = self.algorithm
+        if not all(slave.desc.can_get_set_state for slave in self.slaves.values()):
+            return  # no replay possible; the inputs stay those of each component's last step
+        saved = {name: (slave.get_state(), slave.time) for name, slave in self.slaves.items()}
+        Y, Yprev = alg.Y.copy(), alg.Yprev.copy()
+        period = math.lcm(*(c.decimation for c in self.system.components.values()))
+        inputs: dict[str, np.ndarray] = {}
+        try:
+            for j in range(period):
+                k = self.step_index + j
+                alg.step(k)
+                for name, plan in alg.plans.items():
+                    if name not in inputs and k % plan.decimation == 0:
+                        inputs[name] = plan.u.copy()
+        finally:
+            for name, slave in self.slaves.items():
+                state, t = saved[name]
+                slave.set_state(state)
+                slave.free_state(state)
+                slave.time = t
+            alg.Y[:], alg.Yprev[:] = Y, Yprev
+        for name, u in inputs.items():
+            plan = alg.plans[name]
+            plan.u[:] = u
+            plan.slave.set_inputs()
 
     def close(self) -> None:
         """Terminate and free every slave (also after an error)."""
