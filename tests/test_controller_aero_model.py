@@ -74,3 +74,14 @@ def test_the_law_tracks_the_residual_of_the_prediction_from_the_captive_load():
     np.testing.assert_allclose(law._load_start, captive, atol=1e-12)  # the ramp starts on the whole load
     state = law.get_state()
     assert isinstance(state["_model_read"], np.ndarray)
+
+
+def test_prediction_with_a_balance_model_needs_the_observer():
+    """The tracker would compare a sensed inertial wrench with an unsensed prediction (41 N in Case 3)."""
+    from components.balance.core import BalanceCore, BalanceParameters
+
+    arm = ArmModel(basic_finner_store(5.0))
+    model = AeroLoadModel(arm, mach=0.2, scale=0.9)
+    sensor = BalanceCore(BalanceParameters.default().replace(noise_std=0.0, lsb=0.0, range=np.inf))
+    with pytest.raises(ValueError, match="needs the load observer"):
+        FreeFlightLaw(MssMechanism(arm), FreeFlightSettings(), 1e-3, sensor_model=sensor, aero_model=model)

@@ -382,6 +382,11 @@ class FreeFlightLaw:
                  actuator_geometries: Sequence | None = None, sensor_model=None,
                  disturbance_model=None, load_observer=None, aero_model=None) -> None:
         n = mechanism.n
+        if aero_model is not None and sensor_model is not None and load_observer is None:
+            # the tracker compares the sensed inertial wrench with the reading; the prediction would
+            # have to be sensed too (Case 3 with both reached 41 N): the observer does it right
+            raise ValueError("an aerodynamic prediction with a balance model needs the load observer "
+                             "(load_observer > 0), not the tracker")
         self.aero_model = aero_model
         self.sensor_model = sensor_model
         self.disturbance_model = disturbance_model
