@@ -118,3 +118,21 @@ def test_controller_step_map_agrees_with_the_identified_controller(case3):
 
     for f in (20.0, 40.0, 80.0):
         assert abs(gain(identified, f) / gain(ctrl, f) - 1.0) < 0.05, f
+
+
+def test_a_free_falling_store_on_an_ideal_rig_is_a_free_body():
+    """Case 1 (wind off) with ideal balance and drives and the true store: the captive store is a free
+    rigid body, six double integrators at z = 1.  With the controller's inputs of the sample before
+    the operating point (as held at T) the linear loop had poles at |z| = 1 + 7e-5 instead."""
+    from cosim.linear import Perturbation, linearize, with_parameters
+    from cosim.scenario import load_scenario
+
+    ideal = {"balance": {"ideal": True}, "plant": {"friction": False},
+             "controller": {"friction_model": 0.0, "store_mass_model": 5.0, "balance_model": False,
+                            "actuator_lag": False}}
+    ideal.update({f"act{j}": {"ideal": True} for j in range(1, 7)})
+    scenario = with_parameters(load_scenario(ROOT / "scenarios" / "case1-realistic.yaml"), ideal)
+    lin = linearize(scenario, at=0.01, perturbation=Perturbation(horizon=32))
+    radii = np.sort(np.abs(lin.poles))
+    assert np.all(np.abs(radii[-12:] - 1.0) < 1e-6), radii[-14:]
+    assert radii[-13] < 0.999 and lin.verdict.status == "marginal"
