@@ -51,6 +51,7 @@ import control
 import numpy as np
 import scipy.linalg
 
+from ..errors import StepError
 from ..fmi.description import FmuDescription, Variable
 from ..fmi.model_exchange import ModelExchangeSlave
 from ..fmi.slave import Slave
@@ -572,7 +573,14 @@ def linearize_component(component: Component, slave: Slave, perturbation: Pertur
         du = perturbation.relative * scale
         probe = _Probe(slave, inputs, outputs, u0, t0, h)
         try:
-            measured = _markov(probe, du, perturbation.horizon)
+            try:
+                measured = _markov(probe, du, perturbation.horizon)
+            except StepError as exc:
+                if hook is None and not from_derivatives:
+                    raise
+                # the model does not need the pulses, only its check does: a component that cannot
+                # hold its inputs over the horizon here (a diverging run) is modelled unchecked
+                size_notes.append(f"the pulses of the check failed ({exc}); the model is unchecked")
             if hook is None and not from_derivatives:
                 check = _markov(probe, du * perturbation.check_factor, perturbation.horizon)
                 consistency = _relative_difference(measured, check, scale)
@@ -581,7 +589,7 @@ def linearize_component(component: Component, slave: Slave, perturbation: Pertur
                 if note:
                     size_notes.append(note)
                 later = [_markov(probe, du, perturbation.horizon, delay) for delay in range(1, phases)]
-            if inputs and outputs:
+            if inputs and outputs and measured is not None:
                 feedthrough = _instant_feedthrough(probe, slave, du)
         finally:
             probe.close()
