@@ -19,8 +19,10 @@ import numpy as np
 import pytest
 
 from cosim import simulate
+from cosim.errors import StepError
 from cosim.linear import (
     LinearizationError,
+    Perturbation,
     UnknownConnectionError,
     linearize,
     loop_margins,
@@ -385,6 +387,30 @@ def test_operating_point_gives_each_component_the_inputs_of_its_next_step(cfmu, 
         # the states are those at T: the plant's output and every slave's time
         assert plant.get_value(system.components["plant"].variable("y")) == y_at[at]
         assert plant.time == pytest.approx(at) and ctrl.time == pytest.approx(read_at - 0.1)  # its next step
+
+
+def test_a_hooked_component_whose_check_pulses_fail_is_modelled_unchecked(cfmu, scenario):
+    """A run that cannot go on past the operating point (a diverging law) still gets its hooked models."""
+    from cosim.linear import register_hook, unregister_hook
+    from cosim.linear.hooks import AnalyticModel
+
+    cfmu("Faulty", as_="faulty.fmu")
+    path = scenario("""
+        experiment: {stop: 1.0, step: 0.1}
+        components:
+          f: {fmu: faulty.fmu, parameters: {fail_time: 0.65, mode: 2}}
+    """)
+    register_hook("Faulty", lambda ctx: AnalyticModel(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)),
+                                                      [[0.0]], inputs=("u",), outputs=("y",), dt=0.1))
+    try:
+        lin = linearize(path, at=0.5, perturbation=Perturbation(horizon=8))
+    finally:
+        unregister_hook("Faulty")
+    model = lin.components["f"]
+    assert model.method == "analytic" and math.isnan(model.consistency)
+    assert any("pulses of the check failed" in w and "the model is unchecked" in w for w in model.warnings)
+    with pytest.raises(StepError):  # without a hook the failure is the answer
+        linearize(path, at=0.5, perturbation=Perturbation(horizon=8))
 
 
 def test_installed_packages_declare_their_hook_modules():
