@@ -291,3 +291,21 @@ def test_phase_counts_the_component_steps_from_the_operating_point():
     # decimation 2, operating point at macro step 5: the component steps at 6, 8, 10 ...
     assert [_phase(k, 5, 2) for k in (6, 8, 10)] == [0, 1, 2]
     assert [_phase(k, 4, 1) for k in (4, 5, 6)] == [0, 1, 2]
+
+
+def test_phase_dependence_of_a_small_input_is_seen_on_its_own_scale():
+    """A drive answers its demand rate 1e-5 as strongly as its joint angle; that answer tripling at its
+    second step must still count as depending on the step (it decides the demand ramp's effect)."""
+    from cosim.linear.components import _pairwise_difference, _relative_difference
+
+    first = np.zeros((4, 1, 2))
+    first[:, 0, 0] = [4190.0, 100.0, 10.0, 1.0]          # answer to q
+    first[:, 0, 1] = [1.5e-5, 3e-7, 3e-8, 3e-9]           # answer to the demand rate
+    second = first.copy()
+    second[:, 0, 1] *= 3.0
+    assert _relative_difference(first, second) > 1.0  # per input column normalised: seen here too
+    assert _relative_difference(first, second, np.array([0.29, 3e4])) < 1e-3  # weighted by sizes: missed
+    assert _pairwise_difference(first, second) == pytest.approx(2.0)
+    rounding = first.copy()
+    rounding[:, 0, 1] = 1e-20  # an input that does nothing but round
+    assert _pairwise_difference(rounding, rounding * np.array([1.0, 5.0])) == 0.0

@@ -350,6 +350,22 @@ def _relative_difference(a: np.ndarray, b: np.ndarray, input_scale: np.ndarray |
     return float(np.max(np.abs(a - b) * si[None, None, :] / so[None, :, None], initial=0.0))
 
 
+def _pairwise_difference(a: np.ndarray, b: np.ndarray) -> float:
+    """Largest difference of two response sets, relative to each input-output pair's largest response.
+
+    Unlike :func:`_relative_difference`, an input whose responses are small
+    next to another input's (a drive's answer to its demand rate, next to its
+    answer to the joint angle) counts on its own scale.  Pairs whose response
+    is below 1e-9 of their output's largest are rounding noise and left out.
+    """
+    pair = np.max(np.abs(a), axis=0)
+    significant = pair > 1e-9 * np.max(pair, axis=1, initial=0.0)[:, None]
+    if not significant.any():
+        return 0.0
+    diff = np.max(np.abs(a - b), axis=0)
+    return float(np.max(diff[significant] / pair[significant]))
+
+
 def _instant_feedthrough(probe: _Probe, slave: Slave, du: np.ndarray) -> np.ndarray:
     """``dy/du`` right after setting the inputs: directional derivatives when provided."""
     desc = slave.desc
@@ -618,7 +634,7 @@ def linearize_component(component: Component, slave: Slave, perturbation: Pertur
     warnings = size_notes + warnings
     phase_inputs = ()
     noise = 0.0 if math.isnan(consistency) else consistency
-    if any(_relative_difference(measured, w, scale) > max(perturbation.tolerance, 10.0 * noise) for w in later):
+    if any(_pairwise_difference(measured, w) > max(perturbation.tolerance, 10.0 * noise) for w in later):
         phase_inputs = tuple(_phase_inputs(Ad, Cw, w, scale) for w in later)
         misfit = max(_relative_difference(w, _response(Ad, b, Cw, dw, len(w)), scale)
                      for w, (b, dw) in zip(later, phase_inputs))
