@@ -37,5 +37,5 @@ run case3-500      margins "$C3" --at 0.01 --horizon 16 "${LINEAR[@]}" $(rate 0.
 run case3-2k       margins "$C3" --at 0.01 --horizon 64 "${LINEAR[@]}" $(rate 0.0005 1) \
     --set balance.average_over=5e-4 --set controller.balance_average_over=5e-4 "${FORCE_LOOP[@]}"
 run case1-1k       margins "$C1" --at 0.01 --horizon 32 "${LINEAR[@]}" "${FORCE_LOOP[@]}"
-run case3-thesis   linearize scenarios/case3-thesis-ideal.yaml --at 0.001 --horizon 16
-run case1-thesis   linearize scenarios/case1-thesis-ideal.yaml --at 0.001 --horizon 16
+run case3-thesis   margins scenarios/case3-thesis-ideal.yaml --at 0.001 --horizon 16 "${FORCE_LOOP[@]}"
+run case1-thesis   margins scenarios/case1-thesis-ideal.yaml --at 0.001 --horizon 16 "${FORCE_LOOP[@]}"
