@@ -65,15 +65,22 @@ class ActuatorLagModel:
         self._step_decay = np.array([math.exp(-2.0 * math.pi * f * h) if 0.0 < f < math.inf else 0.0
                                      for f in bandwidth_hz])
         self._mids = (np.arange(substeps) + 0.5) * h
+        self._step_gain = 1.0 - self._step_decay
+        self._mid_floats = self._mids.tolist()
 
         self.geometries = tuple(geometries)
         self.drive = np.zeros(len(geometries))
         self._arm = np.ones(len(geometries))
+        self._rods = tuple((i, geometry) for i, geometry in enumerate(self.geometries) if geometry is not None)
+        self._arm_q: list[float] | None = None  # the positions of the moment arms in `_arm`
 
     def _arms(self, q: np.ndarray) -> np.ndarray:
-        for i, geometry in enumerate(self.geometries):
-            if geometry is not None:
-                self._arm[i] = geometry.moment_arm(float(q[i]))
+        positions = np.asarray(q, dtype=float).tolist()
+        if positions != self._arm_q:  # a sample asks twice at the same positions
+            arm = self._arm
+            for i, geometry in self._rods:
+                arm[i] = geometry.moment_arm(positions[i])
+            self._arm_q = positions
         return self._arm
 
     def reset(self, delivered: np.ndarray, q: np.ndarray) -> None:
@@ -133,9 +140,9 @@ class ActuatorLagModel:
             return self.demand_for(start, q, compensation), rate * arm
         # Dead-beat demands of the first drive step (from the present drive effort) and of the
         # last one (from the target of the one before); the ramp passes through both.
-        mids, decay = self._mids, self._step_decay
-        first = (wanted + rate * mids[0] - decay * self.drive) / (1.0 - decay)
-        last = (wanted + rate * mids[-1] - decay * (wanted + rate * mids[-2])) / (1.0 - decay)
+        mids, decay, gain = self._mid_floats, self._step_decay, self._step_gain
+        first = (wanted + rate * mids[0] - decay * self.drive) / gain
+        last = (wanted + rate * mids[-1] - decay * (wanted + rate * mids[-2])) / gain
         inverse_rate = (last - first) / (mids[-1] - mids[0])
         inverse = first - inverse_rate * mids[0]
         demand = wanted + compensation * (inverse - wanted)
@@ -148,10 +155,10 @@ class ActuatorLagModel:
         command = np.asarray(demand, dtype=float) / arm
         slope = np.asarray(rate, dtype=float) / arm
         total = np.zeros_like(command)
-        decay = self._step_decay
-        for mid in self._mids:
-            self.drive[:] = decay * self.drive + (1.0 - decay) * (command + slope * mid)
-            total += self.drive
+        decay, gain, drive = self._step_decay, self._step_gain, self.drive
+        for mid in self._mid_floats:
+            drive[:] = decay * drive + gain * (command + slope * mid)
+            total += drive
         return total * arm / self.substeps
 
     def advance(self, demand: np.ndarray, q: np.ndarray) -> np.ndarray:

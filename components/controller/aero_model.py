@@ -13,6 +13,8 @@ coefficients 10 % low).
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pinocchio as pin
 
@@ -20,7 +22,29 @@ from components.aero.core import AeroCore, FlowConditions
 from components.aero.tables import DEFAULT_TABLE_PATH, CoefficientTable
 from components.plant.model import ArmModel
 
-__all__ = ["AeroLoadModel"]
+__all__ = ["AeroLoadModel", "mirrored_table"]
+
+
+@functools.lru_cache(maxsize=None)
+def mirrored_table(interpolation: str = "linear") -> CoefficientTable:
+    """The shipped coefficient table extended to negative alpha, read once per process and interpolation.
+
+    The controller is built several times (previews during initialisation, then
+    for the sample time); reading and mirroring the table each time costs some
+    9 ms, about 30 controller samples. The table is never modified, so every
+    model can share it (its cache of PCHIP stencils is filled on demand).
+
+    Parameters
+    ----------
+    interpolation : str
+        ``"linear"`` or ``"pchip"``.
+
+    Returns
+    -------
+    CoefficientTable
+        What :class:`~components.aero.core.AeroCore` makes of the shipped table.
+    """
+    return CoefficientTable.from_csv(DEFAULT_TABLE_PATH, interpolation).mirrored_in_alpha()
 
 
 class AeroLoadModel:
@@ -50,11 +74,12 @@ class AeroLoadModel:
             raise ValueError(f"aerodynamic load model: mach and scale must not be negative, got {mach}, {scale}")
         self.arm = arm
         self.data = arm.model.createData()
-        self.aero = AeroCore(CoefficientTable.from_csv(DEFAULT_TABLE_PATH, interpolation),
-                             flow=FlowConditions(mach=mach))
+        self.aero = AeroCore(mirrored_table(interpolation), flow=FlowConditions(mach=mach), mirror_alpha=False)
         self.scale = float(scale)
         self._frame = arm.frame_ids["balance"]
         self._load = np.zeros(6)
+        self._model = arm.model
+        self._store_wrench = self.aero.store_wrench
 
     def load(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Predicted load on the store at joint positions ``q`` and rates ``qd`` (a new array).
@@ -69,11 +94,10 @@ class AeroLoadModel:
         numpy.ndarray
             (Fx, Fy, Fz, Mx, My, Mz) in balance axes, N and N m.
         """
-        model, data, frame = self.arm.model, self.data, self._frame
+        model, data, frame = self._model, self.data, self._frame
         pin.forwardKinematics(model, data, q, qd)
-        pin.updateFramePlacement(model, data, frame)
-        rotation = data.oMf[frame].rotation
-        velocity = pin.getFrameVelocity(model, data, frame, pin.LOCAL_WORLD_ALIGNED).linear
-        vx, vy, vz = velocity.tolist()
-        self._load[:] = self.aero.store_wrench(rotation.ravel().tolist(), vx, vy, vz)
-        return self.scale * self._load
+        rotation = pin.updateFramePlacement(model, data, frame).rotation
+        vx, vy, vz = pin.getFrameVelocity(model, data, frame, pin.LOCAL_WORLD_ALIGNED).linear.tolist()
+        load = self._load
+        load[:] = self._store_wrench(rotation.ravel().tolist(), vx, vy, vz)
+        return self.scale * load

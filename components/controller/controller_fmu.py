@@ -37,6 +37,7 @@ getFMUstate/setFMUstate save the laws' internal state.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import replace
 
@@ -76,6 +77,16 @@ _WRENCH_LABELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 _DEFAULT_BALANCE = BalanceParameters.default()
 _PREVIEW_SAMPLE = 1e-3  # s; the initial efforts do not depend on it
 _GRAVITY = float(np.linalg.norm(GRAVITY))  # m/s2, as in the plant
+
+
+@functools.lru_cache(maxsize=None)
+def _rod_geometries() -> tuple:
+    """Rod geometry per joint of the default actuators (None for direct drives), built once.
+
+    Building them solves the mechanism's linkage (some milliseconds); the
+    controller is built several times (previews, then the run).
+    """
+    return tuple(joint_sizing(j).geometry for j in range(1, 7))
 
 
 def _units(name: str, units: tuple[str, ...]) -> dict[str, str]:
@@ -304,7 +315,8 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
             # The tare weighs the store: its mass, not its rotational inertia (kept as believed).
             store = replace(store, mass=weighed[0])
         base = (float(MSS_BASE_POSITION[0]), float(MSS_BASE_POSITION[1]), float(self.base_z))
-        mechanism = MssMechanism(ArmModel(store, base_position=base))
+        arm = ArmModel(store, base_position=base)  # each model below keeps its own workspace (Data)
+        mechanism = MssMechanism(arm)
         law_kind = int(self.law)
         if law_kind == LAW_THESIS:
             gains = PidGains(tuple(self._kp), tuple(self._ki), tuple(self._kd))
@@ -316,8 +328,7 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
                 settings = replace(settings, lag_compensation=0.0)
             drag = None
             if float(self.link_drag_model) > 0.0 and float(self.mach) > 0.0:
-                drag = LinkDragModel(ArmModel(store, base_position=base), float(self.mach),
-                                     float(self.link_drag_model))
+                drag = LinkDragModel(arm, float(self.mach), float(self.link_drag_model))
             observer = None
             if int(self.load_observer):
                 believed = self._believed_balance()
@@ -325,9 +336,9 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
                                                int(self.load_observer))
             prediction = None
             if float(self.aero_model) > 0.0 and float(self.mach) > 0.0:
-                prediction = AeroLoadModel(ArmModel(store, base_position=base), float(self.mach),
-                                           float(self.aero_model), str(self.aero_model_interpolation))
-            law = FreeFlightLaw(mechanism, settings, dt, [joint_sizing(j).geometry for j in range(1, 7)],
+                prediction = AeroLoadModel(arm, float(self.mach), float(self.aero_model),
+                                           str(self.aero_model_interpolation))
+            law = FreeFlightLaw(mechanism, settings, dt, _rod_geometries(),
                                 self._balance(), drag, observer, prediction)
         else:
             raise ValueError(f"law must be {LAW_THESIS} (thesis) or {LAW_FREE_FLIGHT} (free flight), got {law_kind}")

@@ -416,6 +416,7 @@ class FreeFlightLaw:
         friction = settings.friction
         self._coulomb = np.zeros(n) if friction is None else np.array(friction.kinetic[:n], dtype=float)
         self._viscous = np.zeros(n) if friction is None else np.array(friction.viscous[:n], dtype=float)
+        self._friction_velocity = settings.friction_velocity
         omega = 2.0 * math.pi * settings.hold_hz
         self._hold_gains = (omega * omega, 2.0 * omega)
         self.delivered = np.zeros(n)
@@ -485,7 +486,7 @@ class FreeFlightLaw:
 
     def friction_effort(self, v: np.ndarray) -> np.ndarray:
         """Believed friction effort on the joints at rates ``v`` (opposes the motion)."""
-        sign = np.tanh(np.asarray(v, dtype=float) / self.settings.friction_velocity)
+        sign = np.tanh(np.asarray(v, dtype=float) / self._friction_velocity)
         return -(self._coulomb * sign + self._viscous * v)
 
     def step(self, q: np.ndarray, qd: np.ndarray, w: np.ndarray, w_des: np.ndarray, released: bool) -> np.ndarray:
@@ -515,11 +516,13 @@ class FreeFlightLaw:
             self._qd_prev = qd.copy()
         else:
             self._observe(q, qd, w)
-        self.load_estimate[:] = self.aero.predict(self._load_horizon)
-        if self.aero_model is not None and self.settings.drive_substeps == 1:
+        substeps = self.settings.drive_substeps
+        if substeps == 1 or self.aero_model is None:  # else the ramp sets it
+            self.load_estimate[:] = self.aero.predict(self._load_horizon)
+        if self.aero_model is not None and substeps == 1:
             self.load_estimate += self.aero_model.load(q, qd)  # the plant holds the present pose's load
         self._released_history = [self._released_history[1], bool(released)]
-        if self.settings.drive_substeps > 1:
+        if substeps > 1:
             return self._ramp(q, qd, w_des, released)
 
         qdd = self._reference(q, qd, w_des, released)
@@ -559,22 +562,25 @@ class FreeFlightLaw:
         if model is not None:
             # The end of the sample meets the load of the pose one drive step before it.
             s = dt - dt / self.settings.drive_substeps
-            load1[:] = residual_end + model.load(q + s * qd + 0.5 * s * s * qdd0, qd + s * qdd0)
+            half_s2 = 0.5 * s * s
+            q_s = q + s * qd + half_s2 * qdd0
+            qd_s = qd + s * qdd0
+            load1[:] = residual_end + model.load(q_s, qd_s)
         start = mech.inverse_dynamics(q, qd, qdd0, load0)
         friction0 = self.friction_effort(qd)
         start -= friction0 + self.disturbance
         if self.disturbance_model is not None:
             start -= self.disturbance_model.efforts(q)
         # End state: one Heun step on the reference accelerations.
-        q1 = q + dt * qd + 0.5 * dt * dt * qdd0
+        q_drift = q + dt * qd
+        q1 = q_drift + 0.5 * dt * dt * qdd0
         qd1 = qd + dt * qdd0
         qdd1 = self._reference(q1, qd1, w_des, released, load1)
         if model is not None:
             jerk = (qdd1 - qdd0) / dt
-            load1[:] = residual_end + model.load(q + s * qd + 0.5 * s * s * qdd0 + s ** 3 / 6.0 * jerk,
-                                                 qd + s * qdd0 + 0.5 * s * s * jerk)
+            load1[:] = residual_end + model.load(q_s + s ** 3 / 6.0 * jerk, qd_s + half_s2 * jerk)
             self.load_estimate[:] = load0 + self._load_horizon * (load1 - load0)
-        q1 = q + dt * qd + dt * dt * (qdd0 / 3.0 + qdd1 / 6.0)
+        q1 = q_drift + dt * dt * (qdd0 / 3.0 + qdd1 / 6.0)
         qd1 = qd + 0.5 * dt * (qdd0 + qdd1)
         qdd1 = self._reference(q1, qd1, w_des, released, load1)
         end = mech.inverse_dynamics(q1, qd1, qdd1, load1)

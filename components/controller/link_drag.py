@@ -17,7 +17,9 @@ import pinocchio as pin
 
 from components.aero.core import AeroCore, FlowConditions
 from components.common.tunnel import store_attitude_elements
-from components.plant.model import ArmModel
+from components.plant.model import ArmModel, drag_efforts
+
+from .aero_model import mirrored_table
 
 __all__ = ["LinkDragModel"]
 
@@ -43,12 +45,13 @@ class LinkDragModel:
             raise ValueError(f"link drag model: mach and scale must not be negative, got {mach}, {scale}")
         self.arm = arm
         self.data = arm.model.createData()
-        self.aero = AeroCore(flow=FlowConditions(mach=mach))
+        # the drag needs no coefficient table: the shared one spares reading it
+        self.aero = AeroCore(mirrored_table(), flow=FlowConditions(mach=mach), mirror_alpha=False)
         self.scale = float(scale)
         self.floor_height = float(floor_height)
         self._balance = arm.frame_ids["balance"]
         self._top = arm.frame_ids["link3_top"]
-        self._efforts = np.zeros(arm.model.nv)
+        self._link4 = arm.frame_ids["link4_drag"]
 
     def efforts(self, q: np.ndarray) -> np.ndarray:
         """Joint efforts of the believed link drags at ``q`` (a new array; N m, N for joint 3).
@@ -63,12 +66,15 @@ class LinkDragModel:
         numpy.ndarray
             The generalised forces the drags exert on the joints.
         """
-        q = np.asarray(q, dtype=float)
         model, data = self.arm.model, self.data
-        pin.framesForwardKinematics(model, data, q)
-        yaw, pitch, _ = store_attitude_elements(data.oMf[self._balance].rotation.ravel().tolist())
-        length = max(float(data.oMf[self._top].translation[2]) - self.floor_height, 0.0)
+        # One pass over the joints: the joint Jacobians' pass also places the joints.
+        pin.computeJointJacobians(model, data, np.asarray(q, dtype=float))
+        rotation = pin.updateFramePlacement(model, data, self._balance).rotation
+        top_z = pin.updateFramePlacement(model, data, self._top).translation[2]
+        yaw, pitch, _ = store_attitude_elements(rotation.ravel().tolist())
+        length = max(float(top_z) - self.floor_height, 0.0)
         drag3, drag4 = self.aero.link_drag(yaw, pitch, length)
-        efforts = self.arm.link_drag_efforts(q, self.scale * drag3, self.scale * drag4, data=data,
-                                             floor_height=self.floor_height)
-        return efforts.copy()
+        scale = self.scale
+        return drag_efforts(pin.getFrameJacobian(model, data, self._top, pin.LOCAL_WORLD_ALIGNED),
+                            pin.getFrameJacobian(model, data, self._link4, pin.LOCAL_WORLD_ALIGNED),
+                            top_z, scale * drag3, scale * drag4, self.floor_height)

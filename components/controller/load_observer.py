@@ -35,6 +35,8 @@ their number).
 from __future__ import annotations
 
 import math
+import pickle
+from collections import OrderedDict
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
@@ -42,6 +44,11 @@ from scipy.linalg import solve_discrete_are
 from components.balance.core import BalanceParameters, bridge_step, second_order_zoh
 
 __all__ = ["BalanceLoadObserver"]
+
+# Observer designs (the Riccati solution takes milliseconds) by their pickled parameters: the
+# controller is built several times with the same balance (previews, then the run).
+_DESIGNS: OrderedDict[bytes, tuple[np.ndarray, ...]] = OrderedDict()
+_DESIGNS_KEPT = 8
 
 
 class BalanceLoadObserver:
@@ -77,6 +84,27 @@ class BalanceLoadObserver:
         self.dt = float(dt)
         self.substeps = int(substeps)
         self.order = int(order)
+        key = pickle.dumps((balance, self.dt, self.substeps, float(bandwidth_hz), self.order))
+        design = _DESIGNS.pop(key, None)
+        if design is None:
+            design = self._design(balance, bandwidth_hz)
+        _DESIGNS[key] = design  # the most recent last
+        while len(_DESIGNS) > _DESIGNS_KEPT:
+            _DESIGNS.popitem(last=False)
+        f, g, c, gain, r, coupling = design
+        self._noise_covariance = r
+        self.gain = gain.copy()
+        self._f, self._g, self._c = f, g, c
+        self._interaction = coupling
+        self.state = np.zeros(f.shape[0])
+        self.level = self.state[12:18]
+        self.rate = self.state[18:24]
+        self.curvature = self.state[24:30] if self.order == 3 else np.zeros(6)
+        self._inertial_prev = np.zeros(6)
+        self._input = np.zeros(12)
+
+    def _design(self, balance: BalanceParameters, bandwidth_hz: float) -> tuple[np.ndarray, ...]:
+        """Model ``f``, ``g``, ``c``, steady-state Kalman gain, measurement noise covariance, interactions."""
         h = self.dt / self.substeps
         phi, gamma = second_order_zoh(np.asarray(balance.wn, dtype=float), np.asarray(balance.zeta, dtype=float), h)
         # Bridge state (12: positions, rates), as BalanceCore stores it.
@@ -136,17 +164,12 @@ class BalanceLoadObserver:
         q[:12, :12] = 1e-12 * np.eye(12)  # the bridges follow their model; a trace keeps the Riccati regular
         q[bridges_size:, bridges_size:] = 1e-12 * np.eye(size - bridges_size)
         r = np.diag(noise ** 2)
-        self._noise_covariance = r
         p = solve_discrete_are(f.T, c.T, q, r)
-        self.gain = p @ c.T @ np.linalg.inv(c @ p @ c.T + r)
-        self._f, self._g, self._c = f, g, c
-        self._interaction = coupling
-        self.state = np.zeros(size)
-        self.level = self.state[12:18]
-        self.rate = self.state[18:24]
-        self.curvature = self.state[24:30] if m == 3 else np.zeros(6)
-        self._inertial_prev = np.zeros(6)
-        self._input = np.zeros(12)
+        gain = p @ c.T @ np.linalg.inv(c @ p @ c.T + r)
+        design = (f, g, c, gain, r, coupling.copy())
+        for array in design:  # shared by the observers of the same design
+            array.setflags(write=False)
+        return design
 
     def _averaging_model(self, balance: BalanceParameters, f: np.ndarray, g: np.ndarray,
                          m: int) -> tuple[np.ndarray, np.ndarray]:

@@ -110,6 +110,7 @@ class MssMechanism:
         self.acceleration = np.zeros(6)
         self.rotation = np.eye(3)
         self.position = np.zeros(3)
+        self._gravity_local_vector = np.zeros(6)  # of `_gravity_local`
         self._gravity_local = pin.Motion.Zero()
         self._velocity = pin.Motion.Zero()
         self._acceleration = pin.Motion.Zero()
@@ -129,17 +130,20 @@ class MssMechanism:
         """
         model, data, frame = self.model, self.data, self._frame
         pin.forwardKinematics(model, data, q, qd, qdd)
-        pin.updateFramePlacement(model, data, frame)
-        placement = data.oMf[frame]
-        self.rotation[:] = placement.rotation
+        placement = pin.updateFramePlacement(model, data, frame)
+        rotation = placement.rotation
+        self.rotation[:] = rotation
         self.position[:] = placement.translation
-        self._velocity = pin.getFrameVelocity(model, data, frame, pin.LOCAL)
-        self._acceleration = pin.getFrameAcceleration(model, data, frame, pin.LOCAL)
-        self.velocity[:] = self._velocity.vector
-        self.acceleration[:] = self._acceleration.vector
-        pin.computeJointJacobians(model, data, q)
+        velocity = self._velocity = pin.getFrameVelocity(model, data, frame, pin.LOCAL)
+        acceleration = self._acceleration = pin.getFrameAcceleration(model, data, frame, pin.LOCAL)
+        self.velocity[:] = velocity.vector
+        self.acceleration[:] = acceleration.vector
+        # the joint placements of the forward kinematics above: no second pass over the joints
+        pin.computeJointJacobians(model, data)
         self.jacobian[:] = pin.getFrameJacobian(model, data, frame, pin.LOCAL)
-        self._gravity_local = pin.Motion(self.rotation.T @ self._gravity_world, np.zeros(3))
+        gravity = self._gravity_local_vector
+        gravity[:3] = rotation.T @ self._gravity_world
+        self._gravity_local = pin.Motion(gravity)
 
     def inertial_wrench(self) -> np.ndarray:
         """``I (a - g) + v x* I v`` of the believed store in balance axes (N, N m)."""
@@ -162,7 +166,7 @@ class MssMechanism:
         """
         v = self._velocity
         bias = v.cross(self._inertia * v).vector
-        return self._inertia_inverse @ (np.asarray(load, dtype=float) - bias) + self._gravity_local.vector
+        return self._inertia_inverse @ (np.asarray(load, dtype=float) - bias) + self._gravity_local_vector
 
     def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, load: np.ndarray) -> np.ndarray:
         """RNEA of the arm with the believed store, ``load`` acting on the store (balance axes).
@@ -172,8 +176,7 @@ class MssMechanism:
         numpy.ndarray
             Joint efforts (N m; N for joint 3), gravity included, friction excluded.
         """
-        load = np.asarray(load, dtype=float)
-        self._fext[6] = self._balance_in_joint6.act(pin.Force(load[:3], load[3:]))
+        self._fext[6] = self._balance_in_joint6.act(pin.Force(np.asarray(load, dtype=float)))
         return pin.rnea(self.model, self.data, q, qd, qdd, self._fext).copy()
 
     def to_task(self, q: np.ndarray, sensor: np.ndarray) -> np.ndarray:
