@@ -452,6 +452,37 @@ def test_ramp_demand_makes_the_lagged_drive_meet_the_effort_ramp_in_every_drive_
         assert mean[0] == pytest.approx(np.mean(efforts), rel=1e-9)
 
 
+@pytest.mark.parametrize("joint", [1, 2, 5])
+def test_ramp_demand_follows_the_moment_arm_of_a_moving_rod_drive(joint):
+    """A rod drive takes its moment arm where each drive step starts: with the planned motion
+    the actuator core's effort meets the ramp in both drive steps; with the arm held at the
+    sample's start the second drive step misses it by the lagged rod force times the arm's change."""
+    sizing = joint_sizing(joint)
+    dt, q0, qd, qdd = 1e-3, 72.5 * DEG, 3.0, 400.0
+    starts = [q0 + qd * s + 0.5 * qdd * s * s for s in (0.0, 0.5 * dt)]
+    needs = [4.0e4 + 2.0e6 * mid for mid in (0.25 * dt, 0.75 * dt)]
+    delivered = {}
+    for planned in (True, False):
+        model = ActuatorLagModel((sizing.bandwidth_hz,), dt, (sizing.geometry,), substeps=2)
+        core = ActuatorCore(replace_limits(ActuatorParameters.for_joint(joint)))
+        core.settle(3.0e4, q0, qd)
+        model.reset(np.array([core.delivered]), np.array([q0]))
+        motion = (np.array([qd]), np.array([qdd])) if planned else (None, None)
+        demand, rate = model.ramp_demand_for(np.array([4.0e4]), np.array([2.0e6]), np.array([q0]), 1.0, *motion)
+        mean = model.advance_ramp(demand, rate, np.array([q0]), *motion)
+        delivered[planned] = [core.step(dt / 2, float(demand[0] + rate[0] * mid), q, qd)
+                              for mid, q in zip((0.25 * dt, 0.75 * dt), starts)]
+        if planned:
+            assert mean[0] == pytest.approx(np.mean(delivered[planned]), rel=1e-9)
+    np.testing.assert_allclose(delivered[True], needs, rtol=1e-9)
+    arm0, arm1 = (sizing.geometry.moment_arm(q) for q in starts)
+    held_error = delivered[False][1] - needs[1]
+    # the lagged part of the first step's rod force, needs[0] / arm0, acts through arm1
+    decay = math.exp(-2.0 * math.pi * sizing.bandwidth_hz * dt / 2)
+    assert held_error == pytest.approx(decay * needs[0] / arm0 * (arm1 - arm0), rel=1e-6)
+    assert abs(held_error) > 1.0
+
+
 def replace_limits(params: ActuatorParameters) -> ActuatorParameters:
     """The drive without effort, rate, power and stroke limits (pure lag)."""
     return replace(params, effort_max=1e9, rate_max=1e15, power_max=1e12, stroke_min=-1e3, stroke_max=1e3)

@@ -19,7 +19,11 @@ controller sample and take a demand ramp ``c + r s`` (``s`` the time into the
 sample at the middle of a drive step, see :mod:`components.actuator.slave`),
 :meth:`ActuatorLagModel.ramp_demand_for` picks the ramp whose lagged effort
 meets the needed effort ramp over the first and the last drive step of the
-sample (for ``substeps`` 1 it is the dead-beat demand above).
+sample (for ``substeps`` 1 it is the dead-beat demand above). A drive takes
+its moment arm at the position its step starts from, so the lagged rod force
+carried into a later drive step acts through the arm there: with the arm held
+at the sample's start the last drive step missed ``d F (arm(q_h) - arm(q_0))``,
+a saw-tooth of +0.27 N on Fz at the end of each Case 3 sample.
 """
 
 from __future__ import annotations
@@ -109,8 +113,28 @@ class ActuatorLagModel:
         inverse = (wanted - self.decay * self.drive) / (1.0 - self.decay)
         return (wanted + compensation * (inverse - wanted)) * arm
 
+    def _step_arms(self, q: np.ndarray, qd: np.ndarray | None, qdd: np.ndarray | None) -> list[np.ndarray]:
+        """Moment arms at the start of each drive step, along ``q + qd s + qdd s^2 / 2`` (held at ``q`` without ``qd``)."""
+        if qd is None:
+            arm = self._arms(q).copy()
+            return [arm] * self.substeps
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
+        qdd = np.zeros_like(qd) if qdd is None else np.asarray(qdd, dtype=float)
+        h = self.dt / self.substeps
+        arms = []
+        for k in range(self.substeps):
+            s = k * h
+            positions = q + s * qd + 0.5 * s * s * qdd
+            arm = np.ones(len(self.geometries))
+            for i, geometry in self._rods:
+                arm[i] = geometry.moment_arm(float(positions[i]))
+            arms.append(arm)
+        return arms
+
     def ramp_demand_for(self, start: np.ndarray, slope: np.ndarray, q: np.ndarray,
-                        compensation: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+                        compensation: float = 1.0, qd: np.ndarray | None = None,
+                        qdd: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Demand ramp whose lagged effort follows the effort ramp ``start + slope s`` over a sample.
 
         The drive steps hold the demand at their middle, and the plant holds
@@ -124,42 +148,53 @@ class ActuatorLagModel:
             Needed joint efforts at the start of the sample (N m; N) and their
             rate (N m/s; N/s).
         q
-            Joint positions the drives see over the sample.
+            Joint positions at the start of the sample (rad; m).
         compensation
             0: demand the needed ramp itself; 1: undo the lag.
+        qd, qdd
+            Joint rates (rad/s; m/s) and accelerations (rad/s^2; m/s^2) over
+            the sample, for the moment arms at each drive step's start; None:
+            the arms of ``q`` throughout.
 
         Returns
         -------
         tuple of numpy.ndarray
             Demand at the start of the sample and its rate (joint space, new arrays).
         """
-        arm = self._arms(q)
-        wanted = np.asarray(start, dtype=float) / arm
-        rate = np.asarray(slope, dtype=float) / arm
+        start = np.asarray(start, dtype=float)
+        slope = np.asarray(slope, dtype=float)
         if self.substeps == 1:
-            return self.demand_for(start, q, compensation), rate * arm
+            return self.demand_for(start, q, compensation), slope.copy()
         # Dead-beat demands of the first drive step (from the present drive effort) and of the
-        # last one (from the target of the one before); the ramp passes through both.
+        # last one (from the target of the one before), in joint space: the drive's command is
+        # the demand over the arm of its step, its lagged rod force acts through that arm too.
         mids, decay, gain = self._mid_floats, self._step_decay, self._step_gain
-        first = (wanted + rate * mids[0] - decay * self.drive) / gain
-        last = (wanted + rate * mids[-1] - decay * (wanted + rate * mids[-2])) / gain
+        arms = self._step_arms(q, qd, qdd)
+        need_first = start + slope * mids[0]
+        need_before_last = start + slope * mids[-2]
+        need_last = start + slope * mids[-1]
+        first = (need_first - decay * arms[0] * self.drive) / gain
+        last = (need_last - decay * arms[-1] * need_before_last / arms[-2]) / gain
         inverse_rate = (last - first) / (mids[-1] - mids[0])
         inverse = first - inverse_rate * mids[0]
-        demand = wanted + compensation * (inverse - wanted)
-        demand_rate = rate + compensation * (inverse_rate - rate)
-        return demand * arm, demand_rate * arm
+        demand = start + compensation * (inverse - start)
+        demand_rate = slope + compensation * (inverse_rate - slope)
+        return demand, demand_rate
 
-    def advance_ramp(self, demand: np.ndarray, rate: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """Step the drives over one sample with a demand ramp; returns the mean delivered effort (new array)."""
-        arm = self._arms(q)
-        command = np.asarray(demand, dtype=float) / arm
-        slope = np.asarray(rate, dtype=float) / arm
-        total = np.zeros_like(command)
+    def advance_ramp(self, demand: np.ndarray, rate: np.ndarray, q: np.ndarray,
+                     qd: np.ndarray | None = None, qdd: np.ndarray | None = None) -> np.ndarray:
+        """Step the drives over one sample with a demand ramp; returns the mean delivered effort (new array).
+
+        ``q``, ``qd`` and ``qdd`` as in :meth:`ramp_demand_for`.
+        """
+        demand = np.asarray(demand, dtype=float)
+        rate = np.asarray(rate, dtype=float)
+        total = np.zeros_like(demand)
         decay, gain, drive = self._step_decay, self._step_gain, self.drive
-        for mid in self._mid_floats:
-            drive[:] = decay * drive + gain * (command + slope * mid)
-            total += drive
-        return total * arm / self.substeps
+        for mid, arm in zip(self._mid_floats, self._step_arms(q, qd, qdd)):
+            drive[:] = decay * drive + gain * (demand + rate * mid) / arm
+            total += drive * arm
+        return total / self.substeps
 
     def advance(self, demand: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Step the drives over one sample with ``demand`` held.

@@ -589,9 +589,11 @@ class FreeFlightLaw:
         if self.disturbance_model is not None:
             end -= self.disturbance_model.efforts(q1)
         self._friction_next[:] = 0.5 * (friction0 + friction1)
-        demand, rate = self.lag.ramp_demand_for(start, (end - start) / dt, q, self.settings.lag_compensation)
+        # The drives take their moment arms where each drive step starts, on the reference motion.
+        demand, rate = self.lag.ramp_demand_for(start, (end - start) / dt, q, self.settings.lag_compensation,
+                                                qd, qdd0)
         self.demand_rate[:] = rate
-        self.delivered[:] = self.lag.advance_ramp(demand, rate, q)
+        self.delivered[:] = self.lag.advance_ramp(demand, rate, q, qd, qdd0)
         return demand
 
     def _observe(self, q: np.ndarray, qd: np.ndarray, w: np.ndarray) -> None:
