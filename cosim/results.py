@@ -157,10 +157,11 @@ class Results:
         folder = Path(folder)
         path = folder / "results.csv" if folder.is_dir() else folder
         with open(path, newline="") as f:
-            header = next(csv.reader(f))
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-        if data.size == 0:
-            data = np.empty((0, len(header)))
+            reader = csv.reader(f)
+            header = next(reader)
+            has_rows = next(reader, None) is not None
+        # a run that failed before its first row leaves the header alone (loadtxt would warn)
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2) if has_rows else np.empty((0, len(header)))
         units = [""] * (len(header) - 1)
         summary = path.parent / "summary.json"
         if summary.exists():

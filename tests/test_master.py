@@ -324,3 +324,15 @@ def test_supervisor_entry_is_checked_when_parsed():
     with pytest.raises(ScenarioError, match=r"<scenario>:4: supervisor: 'use' must be 'package.module:factory'"):
         parse_scenario("experiment: {stop: 1.0, step: 0.1}\ncomponents: {l: {fmu: l.fmu}}\nsupervisors:\n"
                        "  - {use: not a path}\n")
+
+
+def test_results_of_a_run_that_failed_before_its_first_row_load_quietly(tmp_path):
+    import warnings
+
+    from cosim import Results
+
+    (tmp_path / "results.csv").write_text("time,a.y,b.u\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = Results.load(tmp_path)
+    assert len(r.time) == 0 and r["a.y"].shape == (0,)
