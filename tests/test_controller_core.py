@@ -40,7 +40,7 @@ from components.pendulum.core import PendulumCore
 from components.pendulum.mechanism import PendulumMechanism
 from components.pendulum.model import PendulumModel
 from components.plant.core import PlantCore
-from components.plant.friction import NO_FRICTION
+from components.plant.friction import NO_FRICTION, FrictionParameters
 from components.plant.kinematics import forward_kinematics, inverse_kinematics
 from components.plant.model import ArmModel
 from components.plant.store import basic_finner_store
@@ -240,6 +240,20 @@ def test_wrench_profile_holds_the_weight_before_release_and_adds_the_ejector_pul
     np.testing.assert_allclose(profile.desired(0.119, hold, external), [1.0, 0, 200.0, 0, 0, 0])
     np.testing.assert_allclose(profile.desired(0.12, hold, external), [1.0, 0, 0, 0, 0, 0])
     assert not profile.released(0.0999) and profile.released(0.1)
+
+
+def test_wrench_profile_rocks_the_store_with_cosine_moments_from_the_release_on():
+    profile = WrenchProfile(release_time=0.1, excitation_moment=(0.2, 3.0, 0.0), excitation_hz=(6.0, 4.0, 5.0))
+    hold, external = np.array([0.0, 0.0, 49.0, 0, 0, 0]), np.array([0.0, 0, 49.0, 0, 0, 0])
+    np.testing.assert_allclose(profile.desired(0.05, hold, external), [0, 0, 98.0, 0, 0, 0])
+    np.testing.assert_allclose(profile.desired(0.1, hold, external), [0, 0, 49.0, 0.2, 3.0, 0.0])
+    t = 0.1 + 0.03
+    expected = [0.2 * math.cos(2 * math.pi * 6.0 * 0.03), 3.0 * math.cos(2 * math.pi * 4.0 * 0.03), 0.0]
+    np.testing.assert_allclose(profile.desired(t, hold, external)[3:], expected, atol=1e-12)
+    with pytest.raises(ValueError, match="positive frequency"):
+        WrenchProfile(excitation_moment=(0.0, 1.0, 0.0), excitation_hz=(1.0, 0.0, 1.0))
+    with pytest.raises(ValueError, match="as many values"):
+        WrenchProfile(excitation_moment=(1.0,), excitation_hz=(1.0, 2.0))
 
 
 @pytest.mark.parametrize("variant", ["tracker", "observer and link drag", "observer of an averaging balance"])

@@ -105,7 +105,7 @@ def test_model_description_declares_units_and_no_direct_feedthrough(fmu):
     with zipfile.ZipFile(fmu) as archive:
         root = ET.fromstring(archive.read("modelDescription.xml"))
     outputs = root.find("ModelStructure/Outputs")
-    assert outputs is not None and len(outputs) == 31
+    assert outputs is not None and len(outputs) == 34  # 5 x 6 wrench and effort signals, 3 moments of inertia, released
     assert variables["tau_rate[3]"].unit == "N/s" and variables["tau_rate[4]"].unit == "N.m/s"
     assert all(unknown.get("dependencies") == "" for unknown in outputs)
 
@@ -179,3 +179,26 @@ def test_fmu_with_demand_ramps_and_a_tare_matches_the_core_with_the_weighed_stor
 def test_an_unknown_law_is_refused_when_initialisation_ends(fmu):
     with pytest.raises(FMICallException):
         Instance(fmu, {"law": 7})
+
+
+def test_fmu_takes_the_inertial_tares_moments_and_reports_the_believed_ones(fmu):
+    estimate = [f"store_inertia_est[{i}]" for i in range(1, 4)]
+    believed = np.diag(basic_finner_store(5.5).inertia_matrix())  # from store_mass_model
+    instance = Instance(fmu, PARAMETERS)
+    np.testing.assert_allclose(instance.slave.getReal([instance.vr[n] for n in estimate]), believed, rtol=1e-12)
+    instance.slave.terminate()
+    instance.slave.freeInstance()
+    tared = (0.0055, 0.288, 0.291)
+    instance = Instance(fmu, dict(PARAMETERS, **{f"store_inertia_model[{i + 1}]": x for i, x in enumerate(tared)}))
+    np.testing.assert_allclose(instance.slave.getReal([instance.vr[n] for n in estimate]), tared, rtol=1e-12)
+    md = read_model_description(fmu)
+    units = {v.name: v.unit for v in md.modelVariables}
+    assert units["store_inertia_est[1]"] == units["store_inertia_model[3]"] == "kg.m2"
+    instance.slave.terminate()
+    instance.slave.freeInstance()
+
+
+def test_a_non_positive_tared_moment_of_inertia_is_refused_when_initialisation_ends(fmu):
+    with pytest.raises(FMICallException):
+        Instance(fmu, dict(PARAMETERS, **{"store_inertia_model[1]": 0.0055, "store_inertia_model[2]": -0.3,
+                                         "store_inertia_model[3]": 0.3}))

@@ -212,6 +212,19 @@ def test_missing_components_are_reported_not_recorded():
     assert validity["unchecked"] == ["balance_overload", "saturated_joints", "workspace_exit", "joint_margin_min"]
 
 
+def test_store_inertia_reports_the_believed_moments_at_the_start_and_the_end():
+    n = len(TIME)
+    moments = np.outer(np.ones(n), [0.0066, 0.319, 0.319])
+    moments[n // 2:] = [0.0053, 0.2888, 0.2887]  # e.g. identified half way
+    metrics = compute_metrics(make_results(vector("controller.store_inertia_est", moments)), {"status": "completed"})
+    inertia = metrics["store_inertia"]
+    np.testing.assert_allclose(inertia["start_kg_m2"], [0.0066, 0.319, 0.319])
+    np.testing.assert_allclose(inertia["end_kg_m2"], [0.0053, 0.2888, 0.2887])
+    np.testing.assert_allclose(inertia["end_over_start"], [0.0053 / 0.0066, 0.2888 / 0.319, 0.2887 / 0.319])
+    unrecorded = make_results(vector("plant.q", case3_joint_positions()))
+    assert compute_metrics(unrecorded, {"status": "completed"})["store_inertia"] == NOT_RECORDED
+
+
 def test_thesis_case_is_read_from_the_scenario_name():
     assert thesis_case({"name": "case3-realistic"}) == 3
     assert thesis_case({"name": "Case 1"}) == 1

@@ -102,13 +102,17 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
 
     model_options = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
 
-    dependencies = {name: [] for name in ("tau", "tau_rate", "w_des", "w_err", "f_aero_est", "released")}
+    dependencies = {name: [] for name in ("tau", "tau_rate", "w_des", "w_err", "f_aero_est", "store_inertia_est",
+                                          "released")}
 
     units = {
         "store_mass_model": "kg", "base_z": "m", "release_time": "s",
         "ejector_force": "N", "ejector_start": "s", "ejector_duration": "s",
         "derivative_time": "s", "aero_filter_hz": "Hz", "disturbance_filter_hz": "Hz", "hold_hz": "Hz",
         "friction_model": "1", "link_drag_model": "1", "mach": "1", "lag_compensation": "1", "aero_model": "1",
+        "inertia_identification": "1", **_units("store_inertia_est", ("kg.m2",) * 3),
+        **_units("store_inertia_model", ("kg.m2",) * 3),
+        **_units("excitation_moment", ("N.m",) * 3), **_units("excitation_hz", ("Hz",) * 3),
         "balance_reading_period": "s", "balance_average_over": "s",
         **_units("kp", ("1",) * 6), **_units("ki", ("1/s",) * 6), **_units("kd", ("s",) * 6),
         **_units("actuator_bandwidth_hz", ("Hz",) * 6),
@@ -141,6 +145,7 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
         self.friction_model = 0.0
         self.link_drag_model = 0.0
         self.aero_model = 0.0
+        self.inertia_identification = 0.0
         self.aero_model_interpolation = "pchip"
         self.mach = 0.0
         self.actuator_lag = False
@@ -178,6 +183,9 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
                                 "module's (0: none, left to the disturbance observer)"),
             ("aero_model", "Free-flight law: predicted aerodynamic coefficients of the store as a fraction of the "
                            "tables' (0: no prediction; the load estimate is then all the observer's)"),
+            ("inertia_identification", "Free-flight law with a load observer: identify the store's principal "
+                                       "moments of inertia in flight, with this prior standard deviation as a "
+                                       "fraction of the believed ones (0: trust them)"),
             ("mach", "Free-flight law: tunnel Mach number at sea level, for the link drag and aerodynamic models"),
             ("lag_compensation", "Free-flight law: 0 none, 1 dead-beat inversion of the believed actuator lag"),
             ("balance_reading_period", "Free-flight law: believed conversion interval of the balance's averaging "
@@ -210,6 +218,9 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
         self._w_aero0 = np.zeros(6)
         self._tau_dist0 = np.zeros(6)
         self._w_tare = np.zeros(6)
+        self._inertia_model = np.zeros(3)
+        self._excitation_moment = np.zeros(3)
+        self._excitation_hz = np.zeros(3)
         for name, buffer, text in (
             ("kp", self._kp, "Thesis law: proportional gain of joint {i} (Table 4.7)"),
             ("ki", self._ki, "Thesis law: integral gain of joint {i} (Table 4.7)"),
@@ -222,6 +233,14 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
             ("tau_dist0", self._tau_dist0, "Free-flight law: joint {i} disturbance known at the start (link drag)"),
             ("w_tare", self._w_tare, "Wind-off captive balance reading at the release pose, balance axes, component "
                                      "{i} (all 0: no tare); its force gives the store mass"),
+            ("store_inertia_model", self._inertia_model, "Believed principal moment of inertia {i} of the store "
+                                                         "about its centre of mass, balance axes, e.g. from an "
+                                                         "inertial tare (all 0: the basic finner of "
+                                                         "store_mass_model)"),
+            ("excitation_moment", self._excitation_moment, "Inertial tare: amplitude of a sinusoidal desired "
+                                                           "moment about balance axis {i} from the release on"),
+            ("excitation_hz", self._excitation_hz, "Inertial tare: frequency of the desired moment about balance "
+                                                   "axis {i}"),
         ):
             self._array(name, buffer, text, fixed)
 
@@ -243,6 +262,7 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
         self._w_des = np.zeros(6)
         self._w_err = np.zeros(6)
         self._f_aero = np.zeros(6)
+        self._inertia_est = np.diag(basic_finner_store(float(self.store_mass_model)).inertia_matrix()).copy()
         self._released = False
         out = dict(causality=Fmi2Causality.output, variability=Fmi2Variability.continuous, initial=Fmi2Initial.exact)
         for name, buffer, text in (
@@ -252,6 +272,9 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
             ("w_des", self._w_des, "Desired {label} of the sting on the store for the present sample, balance axes"),
             ("w_err", self._w_err, "Measured minus desired {label} of the sample just completed, balance axes"),
             ("f_aero_est", self._f_aero, "Estimated aerodynamic {label} on the store, balance axes (free-flight law)"),
+            ("store_inertia_est", self._inertia_est, "Store's principal moment of inertia {i} about its centre of "
+                                                     "mass, balance axes, as the controller believes it (identified "
+                                                     "in flight with inertia_identification > 0)"),
         ):
             self._array(name, buffer, text, out, settable=False)
         self.register_variable(Boolean("released", causality=Fmi2Causality.output,
@@ -301,6 +324,7 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
             return
         self._tau[:], self._w_des[:] = core.demand, core.w_des
         self._f_aero[:] = getattr(core.law, "load_estimate", 0.0)
+        self._inertia_est[:] = np.diag(core.mechanism.rotational_inertia)
 
     def _weighed(self) -> tuple[float, np.ndarray] | None:
         """Store mass weighed by the wind-off tare and the initial load corrected to it (None: no tare)."""
@@ -314,6 +338,11 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
         if weighed is not None:
             # The tare weighs the store: its mass, not its rotational inertia (kept as believed).
             store = replace(store, mass=weighed[0])
+        if np.any(self._inertia_model):
+            if not (self._inertia_model > 0.0).all():
+                raise ValueError(f"store_inertia_model needs three positive moments of inertia, got "
+                                 f"{self._inertia_model.tolist()}")
+            store = replace(store, inertia=tuple(np.diag(self._inertia_model).ravel()))
         base = (float(MSS_BASE_POSITION[0]), float(MSS_BASE_POSITION[1]), float(self.base_z))
         arm = ArmModel(store, base_position=base)  # each model below keeps its own workspace (Data)
         mechanism = MssMechanism(arm)
@@ -332,8 +361,11 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
             observer = None
             if int(self.load_observer):
                 believed = self._believed_balance()
+                prior = None
+                if float(self.inertia_identification) > 0.0:
+                    prior = float(self.inertia_identification) * np.diag(store.inertia_matrix())
                 observer = BalanceLoadObserver(believed, dt, int(self.drive_substeps), float(self.aero_filter_hz),
-                                               int(self.load_observer))
+                                               int(self.load_observer), prior)
             prediction = None
             if float(self.aero_model) > 0.0 and float(self.mach) > 0.0:
                 prediction = AeroLoadModel(arm, float(self.mach), float(self.aero_model),
@@ -343,7 +375,9 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
         else:
             raise ValueError(f"law must be {LAW_THESIS} (thesis) or {LAW_FREE_FLIGHT} (free flight), got {law_kind}")
         profile = WrenchProfile(float(self.release_time), float(self.ejector_force),
-                                float(self.ejector_start), float(self.ejector_duration))
+                                float(self.ejector_start), float(self.ejector_duration),
+                                excitation_moment=tuple(map(float, self._excitation_moment)),
+                                excitation_hz=tuple(map(float, self._excitation_hz)))
         return ForceController(mechanism, law, profile)
 
     def _settings(self) -> FreeFlightSettings:
@@ -412,6 +446,7 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
         self._w_des[:] = core.w_des
         self._w_err[:] = core.w_err
         self._f_aero[:] = getattr(core.law, "load_estimate", 0.0)
+        self._inertia_est[:] = np.diag(core.mechanism.rotational_inertia)
         self._released = core.profile.released(current_time)
         return True
 

@@ -78,6 +78,7 @@ from components.plant.friction import FrictionParameters
 
 from .actuator_model import ActuatorLagModel
 from .filters import AlphaBetaTracker, CriticalLowPass, DiscretePid, PidGains
+from .inertia_identification import inertia_regressor
 from .mechanism import Mechanism
 
 __all__ = [
@@ -111,13 +112,19 @@ TABLE_4_2 = PidGains(kp=(536.0, 618.0), ki=(154.0, 13.0), kd=(2153.0, 1005.0))
 
 @dataclass(frozen=True)
 class WrenchProfile:
-    """Desired support wrench over time: hold, release and an ejector pulse.
+    """Desired support wrench over time: hold, release, an ejector pulse and an inertial-tare excitation.
 
     Before ``release_time`` the desired wrench holds the believed weight of
     the payload (thesis Section 4.2: "the desired forces are given equal to the
     weight of the object to hold the model stationary"); from then on it is
-    zero, plus the ejector pulse. An external desired wrench (input
-    ``w_des_ext``) is added throughout.
+    zero, plus the ejector pulse and the excitation moments
+    ``excitation_moment[j] cos(2 pi excitation_hz[j] (t - release_time))``
+    about the task's angular axes ``j`` (an inertial tare: the store, held
+    against its weight by the external desired wrench, rocks about its centre
+    of mass while the controller identifies its inertia; a cosine, whose
+    rates have no mean, where a sine would turn the store away at a steady
+    rate). An external desired
+    wrench (input ``w_des_ext``) is added throughout.
 
     Parameters
     ----------
@@ -130,6 +137,11 @@ class WrenchProfile:
         Start (s) and length (s) of the ejector pulse.
     ejector_axis : int
         0-based task coordinate the ejector acts along.
+    excitation_moment : tuple of float
+        Amplitudes (N m) of the excitation moments about the last three task
+        coordinates (the angular ones of the MSS); empty or zero: none.
+    excitation_hz : tuple of float
+        Their frequencies (Hz).
     """
 
     release_time: float = 0.0
@@ -137,10 +149,16 @@ class WrenchProfile:
     ejector_start: float = 0.0
     ejector_duration: float = 0.0
     ejector_axis: int = 2
+    excitation_moment: tuple[float, ...] = ()
+    excitation_hz: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if self.ejector_duration < 0.0:
             raise ValueError(f"ejector_duration must not be negative, got {self.ejector_duration} s")
+        if len(self.excitation_moment) != len(self.excitation_hz) or len(self.excitation_moment) > 3:
+            raise ValueError("excitation_moment and excitation_hz need as many values, at most three")
+        if any(a != 0.0 and not f > 0.0 for a, f in zip(self.excitation_moment, self.excitation_hz)):
+            raise ValueError(f"an excitation moment needs a positive frequency, got {self.excitation_hz} Hz")
 
     def released(self, t: float) -> bool:
         """True from the release time on (with a margin of a nanosecond for grid times)."""
@@ -168,6 +186,12 @@ class WrenchProfile:
             wrench += hold
         if self.ejector_duration > 0.0 and self.ejector_start - 1e-9 <= t < self.ejector_start + self.ejector_duration - 1e-9:
             wrench[self.ejector_axis] += self.ejector_force
+        if self.released(t):
+            elapsed = t - self.release_time
+            first = wrench.size - len(self.excitation_moment)
+            for j, (amplitude, frequency) in enumerate(zip(self.excitation_moment, self.excitation_hz)):
+                if amplitude != 0.0:
+                    wrench[first + j] += amplitude * math.cos(2.0 * math.pi * frequency * elapsed)
         return wrench
 
 
@@ -359,7 +383,12 @@ class FreeFlightLaw:
     load_observer : BalanceLoadObserver, optional
         Estimates the load together with the sensor's states from the reading
         and the inertial wrench (:mod:`components.controller.load_observer`),
-        in place of the tracker fed through ``sensor_model``.
+        in place of the tracker fed through ``sensor_model``. With an
+        inertia identifier it also estimates the error of the believed
+        store's principal moments of inertia, and the law corrects the
+        mechanism's store by it every sample
+        (:mod:`components.controller.inertia_identification`; the mechanism
+        then needs ``rotational_inertia`` and ``set_rotational_inertia``).
     aero_model : object, optional
         A prediction of the aerodynamic load as a function of the joint
         positions and rates, ``load(q, qd) -> array`` in task coordinates
@@ -399,9 +428,16 @@ class FreeFlightLaw:
             raise ValueError(f"initial_load needs {n} values, got {initial.shape}")
         self.aero.reset(initial)
         self.load_observer = load_observer
+        self._identifier = None
         if load_observer is not None:
             self.aero = load_observer
             load_observer.level[:] = initial
+            self._identifier = load_observer.identifier
+        if self._identifier is not None:
+            self._inertia_believed = np.array(mechanism.rotational_inertia, dtype=float)
+            self._inertia_applied = np.zeros(3)  # the identified error the mechanism's store carries
+            self._inertia_bound = 0.5 * np.diag(self._inertia_believed)
+            self._regressor = np.zeros((6, 3))
         self.load_estimate = initial.copy()
         self.observer = CriticalLowPass(n, dt, settings.disturbance_filter_hz)
         if settings.initial_disturbance is not None:
@@ -471,6 +507,8 @@ class FreeFlightLaw:
             getattr(self, name)[:] = state[name]
         if self.load_observer is not None:
             self.load_observer.set_state(state["aero"])
+            if self._identifier is not None:
+                self._apply_inertia(self._identifier.theta)
         else:
             self.aero.level[:], self.aero.rate[:] = state["aero"][:2]
             if hasattr(self.aero, "curvature"):
@@ -601,8 +639,8 @@ class FreeFlightLaw:
         mech, dt = self.mechanism, self.dt
         qdd = (qd - self._qd_prev) / dt
         end_qdd = qdd
+        same_regime = self._released_history[0] == self._released_history[1]
         if self.settings.extrapolate_acceleration:
-            same_regime = self._released_history[0] == self._released_history[1]
             if self._qdd_mean_valid and same_regime:
                 end_qdd = 1.5 * qdd - 0.5 * self._qdd_mean
             self._qdd_mean[:] = qdd
@@ -615,7 +653,14 @@ class FreeFlightLaw:
             # one drive step before the reading.
             h = dt / self.settings.drive_substeps
             model[:] = self.aero_model.load(q - h * qd + 0.5 * h * h * end_qdd, qd - h * end_qdd)
-        if self.load_observer is not None:
+        identifier = self._identifier
+        if identifier is not None:
+            phi = inertia_regressor(mech.velocity[3:], mech.acceleration[3:], self._regressor)
+            inertial += phi @ self._inertia_applied  # the believed store's, the observer's input
+            # The release steps the acceleration at the sample's start, the inertial wrench with it.
+            measured_load = self.load_observer.update(inertial - model, w, phi, not same_regime) + model
+            self._apply_inertia(identifier.theta)
+        elif self.load_observer is not None:
             measured_load = self.load_observer.update(inertial - model, w) + model
         else:
             if self.sensor_model is not None:
@@ -635,6 +680,15 @@ class FreeFlightLaw:
         self.observer.update(residual, moving)
         self._q_prev[:] = q
         self._qd_prev[:] = qd
+
+    def _apply_inertia(self, theta: np.ndarray) -> None:
+        """Give the mechanism's store the believed inertia minus the identified error ``theta``."""
+        bound = self._inertia_bound
+        theta = np.clip(theta, -bound, bound)  # a wild early estimate must not make the store weightless
+        if np.array_equal(theta, self._inertia_applied):
+            return
+        self._inertia_applied[:] = theta
+        self.mechanism.set_rotational_inertia(self._inertia_believed - np.diag(theta))
 
     def _sense(self, inertial: np.ndarray) -> np.ndarray:
         """The sensor model's reading of the inertial wrench over the sample that just ended.

@@ -31,6 +31,12 @@ model then carries that mean as six more states, a linear function of the
 state at the sample's start and of the inertial wrench, and the measurement
 noise is that of the mean (the conversions' noise over the square root of
 their number).
+
+Given ``inertia_prior`` the observer also identifies the store's rotational
+inertia (:mod:`components.controller.inertia_identification`): its inputs
+are then the inertial wrench of the believed store and, per sample, the
+regressor of the inertia error; ``level``, ``rate`` and ``curvature`` are
+corrected for the identified error.
 """
 from __future__ import annotations
 
@@ -42,6 +48,7 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from components.balance.core import BalanceParameters, bridge_step, second_order_zoh
+from components.controller.inertia_identification import InertiaIdentifier
 
 __all__ = ["BalanceLoadObserver"]
 
@@ -67,6 +74,9 @@ class BalanceLoadObserver:
         Bandwidth the filter would have with an ideal sensor (Hz).
     order : int
         2: the load's level and rate are estimated; 3: also its curvature.
+    inertia_prior : array_like, shape (3,), optional
+        Standard deviation (kg m2) of the believed store's principal moments
+        of inertia: identify their error (:attr:`identifier`). None: trust them.
 
     Attributes
     ----------
@@ -74,10 +84,12 @@ class BalanceLoadObserver:
         Load at the last reading's instant, its rate and (order 3) its
         curvature, in the load convention of the demand ramps (views into the
         state; the curvature is zero for order 2).
+    identifier : InertiaIdentifier or None
+        The inertia error's estimate (``theta``), given ``inertia_prior``.
     """
 
     def __init__(self, balance: BalanceParameters, dt: float, substeps: int, bandwidth_hz: float,
-                 order: int = 2) -> None:
+                 order: int = 2, inertia_prior: np.ndarray | None = None) -> None:
         if not dt > 0.0 or substeps < 1 or not bandwidth_hz > 0.0 or order not in (2, 3):
             raise ValueError(f"load observer: need dt > 0, substeps >= 1, bandwidth > 0, order 2 or 3; got {dt}, "
                              f"{substeps}, {bandwidth_hz}, {order}")
@@ -91,8 +103,9 @@ class BalanceLoadObserver:
         _DESIGNS[key] = design  # the most recent last
         while len(_DESIGNS) > _DESIGNS_KEPT:
             _DESIGNS.popitem(last=False)
-        f, g, c, gain, r, coupling = design
+        f, g, c, gain, r, coupling, innovation_covariance = design
         self._noise_covariance = r
+        self._innovation_covariance = innovation_covariance
         self.gain = gain.copy()
         self._f, self._g, self._c = f, g, c
         self._interaction = coupling
@@ -102,9 +115,15 @@ class BalanceLoadObserver:
         self.curvature = self.state[24:30] if self.order == 3 else np.zeros(6)
         self._inertial_prev = np.zeros(6)
         self._input = np.zeros(12)
+        self.identifier = None
+        if inertia_prior is not None:
+            # The state above is then the estimate; the filter's own (believed-inertia) state is kept apart.
+            self.identifier = InertiaIdentifier(inertia_prior, f.shape[0])
+            self._free = np.zeros(f.shape[0])
 
     def _design(self, balance: BalanceParameters, bandwidth_hz: float) -> tuple[np.ndarray, ...]:
-        """Model ``f``, ``g``, ``c``, steady-state Kalman gain, measurement noise covariance, interactions."""
+        """Model ``f``, ``g``, ``c``, steady-state Kalman gain, measurement noise covariance, interactions,
+        innovation covariance."""
         h = self.dt / self.substeps
         phi, gamma = second_order_zoh(np.asarray(balance.wn, dtype=float), np.asarray(balance.zeta, dtype=float), h)
         # Bridge state (12: positions, rates), as BalanceCore stores it.
@@ -166,7 +185,7 @@ class BalanceLoadObserver:
         r = np.diag(noise ** 2)
         p = solve_discrete_are(f.T, c.T, q, r)
         gain = p @ c.T @ np.linalg.inv(c @ p @ c.T + r)
-        design = (f, g, c, gain, r, coupling.copy())
+        design = (f, g, c, gain, r, coupling.copy(), c @ p @ c.T + r)
         for array in design:  # shared by the observers of the same design
             array.setflags(write=False)
         return design
@@ -222,27 +241,48 @@ class BalanceLoadObserver:
             self.state[12 + 6 * self.order:] = self.state[:6]
         self.level[:] = load
         self._inertial_prev[:] = np.asarray(reading, dtype=float) + np.asarray(load, dtype=float)
+        if self.identifier is not None:
+            self.identifier.reset()
+            self._free[:] = self.state
 
-    def update(self, inertial: np.ndarray, reading: np.ndarray) -> np.ndarray:
+    def update(self, inertial: np.ndarray, reading: np.ndarray, regressor: np.ndarray | None = None,
+               jump: bool = False) -> np.ndarray:
         """Advance one sample on the inertial wrench at its end and correct on the reading.
 
         Parameters
         ----------
         inertial : numpy.ndarray
-            The store's inertial wrench at the end of the sample (balance axes).
+            The store's inertial wrench at the end of the sample (balance axes);
+            with an :attr:`identifier`, that of the store with the believed inertia.
         reading : numpy.ndarray
             The balance reading at the end of the sample.
+        regressor : numpy.ndarray, shape (6, 3), optional
+            With an :attr:`identifier`: the inertia error's regressor at the
+            sample's end (:func:`~components.controller.inertia_identification.inertia_regressor`);
+            None counts as the store at rest.
+        jump : bool
+            The motion changed at the sample's start (the release): the
+            inertial wrench (and regressor) held at their end values over the
+            sample, not interpolated from the last sample's end.
 
         Returns
         -------
         numpy.ndarray
             The load level (buffer).
         """
-        self._input[:6] = self._inertial_prev
+        self._input[:6] = inertial if jump else self._inertial_prev
         self._input[6:] = inertial
-        self.state[:] = self._f @ self.state + self._g @ self._input
-        self.state += self.gain @ (np.asarray(reading, dtype=float) - self._c @ self.state)
+        identifier = self.identifier
+        state = self.state if identifier is None else self._free
+        state[:] = self._f @ state + self._g @ self._input
+        innovation = np.asarray(reading, dtype=float) - self._c @ state
+        state += self.gain @ innovation
         self._inertial_prev[:] = inertial
+        if identifier is not None:
+            phi = np.zeros((6, 3)) if regressor is None else regressor
+            identifier.update(self._f, self._g, self._c, self.gain, self._innovation_covariance, phi, innovation,
+                              jump)
+            self.state[:] = state + identifier.sensitivity @ identifier.theta
         return self.level
 
     def predict(self, steps: float = 1.0) -> np.ndarray:
@@ -250,10 +290,15 @@ class BalanceLoadObserver:
         s = steps * self.dt
         return self.level + s * self.rate + (0.5 * s * s) * self.curvature
 
-    def get_state(self) -> tuple[np.ndarray, np.ndarray]:
+    def get_state(self) -> tuple:
         """Snapshot (copies)."""
-        return self.state.copy(), self._inertial_prev.copy()
+        if self.identifier is None:
+            return self.state.copy(), self._inertial_prev.copy()
+        return self.state.copy(), self._inertial_prev.copy(), self._free.copy(), self.identifier.get_state()
 
-    def set_state(self, state: tuple[np.ndarray, np.ndarray]) -> None:
+    def set_state(self, state: tuple) -> None:
         """Restore a snapshot of :meth:`get_state`."""
-        self.state[:], self._inertial_prev[:] = state
+        self.state[:], self._inertial_prev[:] = state[:2]
+        if self.identifier is not None:
+            self._free[:] = state[2]
+            self.identifier.set_state(state[3])

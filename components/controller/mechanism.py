@@ -95,11 +95,14 @@ class MssMechanism:
 
     def __init__(self, arm: ArmModel) -> None:
         self.arm = arm
-        self.model = arm.model
+        # Its own copy: set_rotational_inertia changes body 6 for this belief only, not the arm's
+        # (whose dynamics others may use).
+        self.model = arm.model.copy()
         self.data = self.model.createData()
         self._frame = arm.frame_ids["balance"]
         self._balance_in_joint6 = arm.balance_in_joint6
         self._inertia = arm.store_inertia()
+        self._body6_without_store = self.model.inertias[6] - self._balance_in_joint6.act(self._inertia)
         self._inertia_matrix = self._inertia.matrix()
         self._inertia_inverse = np.linalg.inv(self._inertia_matrix)
         self._gravity_world = self.model.gravity.linear.copy()
@@ -119,6 +122,26 @@ class MssMechanism:
     def store_mass(self) -> float:
         """Believed store mass (kg)."""
         return float(self.arm.store.mass)
+
+    @property
+    def rotational_inertia(self) -> np.ndarray:
+        """The believed store's inertia tensor about its centre of mass, balance axes (kg m2, a copy)."""
+        return self._inertia.inertia.copy()
+
+    def set_rotational_inertia(self, inertia: np.ndarray) -> None:
+        """Replace the believed store's inertia about its centre of mass (its mass and centre stay).
+
+        Parameters
+        ----------
+        inertia : numpy.ndarray, shape (3, 3)
+            Inertia tensor about the centre of mass, balance axes (kg m2).
+        """
+        store = self.arm.store
+        self._inertia = pin.Inertia(store.mass, np.asarray(store.com, dtype=float), np.asarray(inertia, dtype=float))
+        self._inertia_matrix = self._inertia.matrix()
+        self._inertia_inverse = np.linalg.inv(self._inertia_matrix)
+        # body 6 = the arm's link 6 and sting + the store: the RNEA of inverse_dynamics reads it
+        self.model.inertias[6] = self._body6_without_store + self._balance_in_joint6.act(self._inertia)
 
     def update(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
         """Balance-frame placement, velocity, acceleration and Jacobian at ``(q, qd, qdd)``.

@@ -27,6 +27,11 @@ recorded series by component name (``plant``, ``controller``, ``balance``,
     1, 2 and 5 the rod force (N) is compared, read from ``act<j>.rod_force``
     or converted from the joint torque with the mounting geometry. Power is
     ``act<j>.power``, else effort times joint rate.
+``store_inertia``
+    The store's principal moments of inertia (kg m2, balance axes) the
+    controller believed at the start and at the end
+    (``controller.store_inertia_est``): what an inertial tare measured, or
+    what the controller identified in flight.
 ``validity``
     Balance overload ever, actuator saturation ever (which joints), workspace
     exit ever, smallest joint-limit margin, and ``valid``: a run that
@@ -298,6 +303,18 @@ def _actuator_metrics(results) -> dict[str, Any]:
             "power": "peak |P|, driving or braking", "joints": joints}
 
 
+# ---------------------------------------------------------------- inertia
+def _inertia_metrics(results) -> dict[str, Any] | str:
+    moments = recorded_vector(results, "controller.store_inertia_est", 3)
+    if moments is None or not len(moments):
+        return NOT_RECORDED
+    start, end = moments[0], moments[-1]
+    return {"source": "controller.store_inertia_est",
+            "start_kg_m2": [_float(float(x)) for x in start],
+            "end_kg_m2": [_float(float(x)) for x in end],
+            "end_over_start": [_float(float(b / a)) if a > 0.0 else None for a, b in zip(start, end)]}
+
+
 # --------------------------------------------------------------- validity
 def _ever(results, name: str) -> bool | str:
     values = recorded_series(results, name)
@@ -379,6 +396,7 @@ def compute_metrics(results, summary: Mapping[str, Any] | None = None) -> dict[s
         "force_error": _force_metrics(results),
         "trajectory_error": _trajectory_metrics(results, summary),
         "actuators": _actuator_metrics(results),
+        "store_inertia": _inertia_metrics(results),
         "validity": _validity(results, summary),
     }
     metrics["valid"] = metrics["validity"]["valid"]
