@@ -8,7 +8,9 @@
 # and ADC (balance defaults); actuator effort lags (defaults, 20-100 Hz);
 # joint friction; the controller believes a store 10 % heavier than it is and
 # 80 % of the true joint friction, and models the default actuator lags and
-# balance dynamics (docs/controller.md).
+# balance dynamics (docs/controller.md). Two tares before the test measure
+# the store: a wind-off weighing (w_tare) and an inertial tare
+# (store_inertia_model).
 #
 # Set-point interpolation: the actuators, plant, aerodynamics and balance step
 # at 0.5 ms (the base step), the controller and the free flight at 1 ms. The
@@ -18,8 +20,17 @@
 # inside each controller sample too.
 #
 # w_tare: the wind-off tare at the release pose (the store's weight alone),
-# which weighs the store: the controller takes its mass from it (the
-# rotational inertia stays the believed, 10 % high one).
+# which weighs the store: the controller takes its mass from it.
+#
+# store_inertia_model: the principal moments of inertia the inertial tare
+# measured (`cosim run scenarios/case3-inertia-tare.yaml`, the last row of
+# controller.store_inertia_est: -10.5 % axial, -0.39 % and -0.44 %
+# transverse against the true store), which a weighing cannot give. Without
+# it the believed moments are 10 % high, and the first sample after release
+# (before any reading can tell) misses the captive moment by 9 %: Fz 1.0 N,
+# My 2.5 N m, whatever the controller does next; `inertia_identification: 0.2`
+# then identifies them within that sample and the rest of the run stays
+# within 0.67 N (docs/controller.md).
 #
 # Actuator limits: the default sizing (1.5 x Table 5.2) cannot follow this
 # free flight (rod 1 needs up to 161 kN against 7.35 kN, joint 3 6.7 kN
@@ -138,6 +149,7 @@ components:
       acceleration_extrapolation: true
       w_aero0: [-23.29225476, 135.3429288, -185.5601876, -0.8737949115, -28.8156334, -22.07529911]
       w_tare: [24.525, -1.501723137e-15, -42.47854606, 0.0, 0.0, 0.0]
+      store_inertia_model: [0.00533068, 0.28883664, 0.28867779]
       tau_dist0: [-1672.097359, -1187.284454, 0.0, -14.19372835, 67.54469553, 0.0]
 connections:
   - plant.q[1:6] -> controller.q[1:6]

@@ -34,8 +34,9 @@
 # inside each controller sample too.
 #
 # w_tare: the wind-off tare at the release pose (the store's weight alone),
-# which weighs the store: the controller takes its mass from it (the
-# rotational inertia stays the believed, 10 % high one).
+# which weighs the store: the controller takes its mass from it;
+# store_inertia_model: the moments of inertia the inertial tare measured
+# (scenarios/case3-inertia-tare.yaml).
 #
 # Actuator limits: the default sizing (1.5 x Table 5.2) cannot follow this
 # free flight (rod 1 needs up to 161 kN against 7.35 kN, joint 3 6.7 kN
@@ -136,6 +137,7 @@ components:
       acceleration_extrapolation: true
       w_aero0: [-23.29225476, 135.3429288, -185.5601876, -0.8737949115, -28.8156334, -22.07529911]
       w_tare: [24.525, -1.501723137e-15, -42.47854606, 0.0, 0.0, 0.0]
+      store_inertia_model: [0.00533068, 0.28883664, 0.28867779]
       tau_dist0: [-1672.097359, -1187.284454, 0.0, -14.19372835, 67.54469553, 0.0]
 connections:
   - plant.q[1:6] -> controller.q[1:6]

@@ -256,6 +256,27 @@ def test_wrench_profile_rocks_the_store_with_cosine_moments_from_the_release_on(
         WrenchProfile(excitation_moment=(1.0,), excitation_hz=(1.0, 2.0))
 
 
+def test_friction_compensation_of_a_joint_leaving_rest_opposes_the_motion_from_the_first_instant(arm, q3):
+    """At rest, the ramp's start effort carries the kinetic friction against the acceleration to come."""
+    aero = AeroCore(flow=FlowConditions(mach=0.2))
+    load = aero.compute(arm.frame_placement(q3).rotation, np.zeros(3)).wrench.copy()
+    friction = FrictionParameters((16.0, 5.0, 6.5, 3.0, 1.35, 0.08), (24.0, 7.5, 9.75, 4.5, 2.0, 0.12),
+                                  (16.0, 5.0, 6.5, 3.0, 1.35, 0.08), 1e-5)
+    demands = []
+    laws = []
+    for model in (friction, None):
+        settings = FreeFlightSettings(initial_load=tuple(load), friction=model, drive_substeps=2)
+        law = FreeFlightLaw(MssMechanism(arm), settings, 1e-3)
+        demands.append(law.step(q3, np.zeros(6), -load - MssMechanism(arm).weight_wrench(q3), np.zeros(6), True))
+        laws.append(law)
+    # the start effort (ideal drives: the demand) carries the kinetic friction along the rate half
+    # a drive step on (0.25 ms), nearly all of it here; with the direction of qd = 0 it carried none
+    heading = laws[0].qdd_ref * 2.5e-4
+    expected = np.array(friction.kinetic) * np.tanh(heading / 1e-3)
+    assert (np.abs(expected) > 0.99 * np.array(friction.kinetic)).all()
+    np.testing.assert_allclose(demands[0] - demands[1], expected, rtol=1e-9)
+
+
 @pytest.mark.parametrize("variant", ["tracker", "observer and link drag", "observer of an averaging balance"])
 def test_controller_state_round_trip_replays_bit_for_bit(arm, q3, variant):
     mech = MssMechanism(arm)

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from cosim import load_scenario, simulate
+from cosim.sweep import scenario_with
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -70,16 +71,28 @@ def test_case3_realistic_follows_the_free_flight_within_15_mm_and_bounds_the_for
     assert run_.summary.status == "completed" and run_.summary.end_time == pytest.approx(0.12)
     r = run_.results
     assert position_error(r).max() <= 0.015
-    # Store mass weighed by the tare, demand ramps under the ramped load, PCHIP tables, the
-    # balance averaging 4 conversions per sample, the load observed with the balance's modes and
-    # the averaging at 60 Hz, the link drag modelled, the load predicted from the tables 10 % low:
-    # Fx and Fy meet the 0.8 N target; Fz reaches it in the first 10 ms, where the rotational
-    # inertia, believed 10 % high, rings the balance's moment modes and, through the arm, the
-    # store's linear acceleration.
+    # Store mass weighed by the tare and its inertia from the inertial tare, demand ramps under
+    # the ramped load, PCHIP tables, the balance averaging 4 conversions per sample, the load
+    # observed with the balance's modes and the averaging at 60 Hz, the link drag modelled, the
+    # load predicted from the tables 10 % low: every force meets the 0.8 N target.
     force = force_error(r)
-    assert force[:2].max() <= 0.8  # N (0.61, 0.67)
-    assert force[:3].max() <= 0.85  # N (0.80 against the 0.8 N target)
-    assert force[3:].max() <= 2.8  # N m (2.60)
+    assert force[:3].max() <= 0.7  # N (0.23, 0.64, 0.52)
+    assert force[3:].max() <= 0.2  # N m (0.12; 2.6 with the believed inertia)
+
+
+def test_case3_without_the_inertial_tare_identifies_the_inertia_within_the_first_sample():
+    # The believed moments of inertia 10 % high: the first sample after release misses the
+    # captive moment by 9 % (Fz 1.0 N) before any reading can tell; identified in flight from
+    # then on, the rest of the run stays within the target.
+    scenario = scenario_with(SCENARIOS / "case3-realistic.yaml", [("controller.store_inertia_model", [0.0, 0.0, 0.0]),
+                                                                  ("controller.inertia_identification", 0.2)])
+    r = simulate(replace(scenario, results=replace(scenario.results, report=None))).results
+    assert force_error(r)[:3].max() == pytest.approx(1.0, abs=0.1)  # N, Fz in the first sample
+    assert force_error(r, after=1e-3)[:3].max() <= 0.7  # N (0.64)
+    assert force_error(r, after=4e-3)[3:].max() <= 0.3  # N m (0.22; 1.7 unidentified)
+    true = np.array([0.005958059211, 0.289954602, 0.289954602])  # kg m2, the plant's 5 kg store
+    identified = vectors(r, "controller.store_inertia_est", 3)[-1]
+    np.testing.assert_allclose(identified[1:], true[1:], rtol=0.01)
 
 
 def test_aero_module_and_free_flight_reference_share_the_table_interpolation():
@@ -88,7 +101,7 @@ def test_aero_module_and_free_flight_reference_share_the_table_interpolation():
         components = load_scenario(path).components
         kinds = {name: spec.parameters.get("interpolation", "linear") for name, spec in components.items()
                  if spec.fmu in ("aero", "freeflight")}
-        assert len(set(kinds.values())) == 1, (path.name, kinds)
+        assert len(set(kinds.values())) <= 1, (path.name, kinds)  # none in a wind-off tare
 
 
 @pytest.mark.parametrize("case", [1, 3])
@@ -119,3 +132,22 @@ def test_pendulum_forced_motion_with_the_free_flight_law_moves_the_object_as_if_
 def test_pendulum_free_fall_with_the_thesis_law_diverges_at_once():
     run_ = run("pendulum-free-fall", stop=0.05)
     assert run_.summary.status == "failed" and run_.summary.end_time <= 0.005
+
+
+def test_inertial_tare_measures_the_moments_of_inertia_the_case3_scenario_takes():
+    run_ = run("case3-inertia-tare")
+    assert run_.summary.status == "completed"
+    r = run_.results
+    measured = vectors(r, "controller.store_inertia_est", 3)[-1]
+    true = np.array([0.005958059211, 0.289954602, 0.289954602])  # kg m2, the plant's 5 kg store
+    believed = 1.1 * true  # the 5.5 kg store the controller is given
+    assert vectors(r, "controller.store_inertia_est", 3)[0] == pytest.approx(believed, rel=1e-6)
+    np.testing.assert_allclose(measured[1:], true[1:], rtol=0.01)  # transverse: -0.39 %, -0.44 %
+    np.testing.assert_allclose(measured[0], true[0], rtol=0.2)  # axial, rocked through joint friction: -10.5 %
+    # the test scenario takes what the tare measured (its header says how it was obtained)
+    case3 = load_scenario(SCENARIOS / "case3-realistic.yaml").components["controller"].parameters
+    np.testing.assert_allclose(case3["store_inertia_model"], measured, rtol=1e-6)
+    # the store rocks in place: held against its weight, about a degree about each axis
+    pose = vectors(r, "plant.pose", 6)
+    assert np.ptp(pose[:, :3], axis=0).max() <= 0.05  # m
+    assert np.ptp(pose[:, 3:], axis=0).max() <= np.radians(5.0)

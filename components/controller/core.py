@@ -522,9 +522,15 @@ class FreeFlightLaw:
         self._qdd_mean_valid, released, self._inertial_valid = state["history"]
         self._released_history = list(released)
 
-    def friction_effort(self, v: np.ndarray) -> np.ndarray:
-        """Believed friction effort on the joints at rates ``v`` (opposes the motion)."""
-        sign = np.tanh(np.asarray(v, dtype=float) / self._friction_velocity)
+    def friction_effort(self, v: np.ndarray, heading: np.ndarray | None = None) -> np.ndarray:
+        """Believed friction effort on the joints at rates ``v`` (opposes the motion).
+
+        ``heading`` (rad/s, m/s), when given, is the rate whose direction the
+        Coulomb term takes instead of ``v``'s: that of the motion just after
+        the instant, for a joint that leaves rest there.
+        """
+        v = np.asarray(v, dtype=float)
+        sign = np.tanh((v if heading is None else np.asarray(heading, dtype=float)) / self._friction_velocity)
         return -(self._coulomb * sign + self._viscous * v)
 
     def step(self, q: np.ndarray, qd: np.ndarray, w: np.ndarray, w_des: np.ndarray, released: bool) -> np.ndarray:
@@ -605,7 +611,12 @@ class FreeFlightLaw:
             qd_s = qd + s * qdd0
             load1[:] = residual_end + model.load(q_s, qd_s)
         start = mech.inverse_dynamics(q, qd, qdd0, load0)
-        friction0 = self.friction_effort(qd)
+        # A joint at rest slips from the sample's first instant (kinetic friction against the
+        # motion to come), not after its rate has grown past friction_velocity: the Coulomb term
+        # takes the direction of the rate half a drive step on. With qd's own direction the
+        # compensation ramped from 0 over the first sample after release, 1.2 N on Fy in Case 3.
+        heading = qd + (0.5 * dt / self.settings.drive_substeps) * qdd0
+        friction0 = self.friction_effort(qd, heading)
         start -= friction0 + self.disturbance
         if self.disturbance_model is not None:
             start -= self.disturbance_model.efforts(q)
