@@ -12,9 +12,12 @@
 # mass from the tare; controller.store_inertia_est at the end of the run is
 # the measured inertia that scenarios/case3-realistic.yaml takes as
 # store_inertia_model (summary.json: metrics.store_inertia.end_kg_m2).
-# Measured: -10.5 % axial (rocked through the roll joint's stick-slip
-# friction, whose mid-sample sticking the sampled kinematics miss; 0.5 %
-# without friction), -0.39 % and -0.44 % transverse. The force errors of
+# Measured: -0.39 % and -0.44 % transverse, -10 % axial. The axial moment
+# (0.006 kg m2, 50 times smaller) is rocked through the roll joint's
+# stick-slip friction, whose sticking within a sample the sampled
+# kinematics miss (noise off: -5.9 %; +0.5 % without friction), and its
+# inertial moments are closer to the balance noise; in Case 3 its error
+# shows as 0.02 N m on Mx. The force errors of
 # this run are not a test figure: the hold is fixed in balance axes, so the
 # rocking store drifts a few centimetres.
 name: inertia-tare-case3

@@ -24,13 +24,13 @@
 #
 # store_inertia_model: the principal moments of inertia the inertial tare
 # measured (`cosim run scenarios/case3-inertia-tare.yaml`, the last row of
-# controller.store_inertia_est: -10.5 % axial, -0.39 % and -0.44 %
-# transverse against the true store), which a weighing cannot give. Without
+# controller.store_inertia_est: -0.39 % and -0.44 % transverse, -10 %
+# axial against the true store), which a weighing cannot give. Without
 # it the believed moments are 10 % high, and the first sample after release
 # (before any reading can tell) misses the captive moment by 9 %: Fz 1.0 N,
 # My 2.5 N m, whatever the controller does next; `inertia_identification: 0.2`
 # then identifies them within that sample and the rest of the run stays
-# within 0.67 N (docs/controller.md).
+# within 0.58 N (docs/controller.md).
 #
 # Actuator limits: the default sizing (1.5 x Table 5.2) cannot follow this
 # free flight (rod 1 needs up to 161 kN against 7.35 kN, joint 3 6.7 kN
@@ -149,7 +149,7 @@ components:
       acceleration_extrapolation: true
       w_aero0: [-23.29225476, 135.3429288, -185.5601876, -0.8737949115, -28.8156334, -22.07529911]
       w_tare: [24.525, -1.501723137e-15, -42.47854606, 0.0, 0.0, 0.0]
-      store_inertia_model: [0.00533068, 0.28883664, 0.28867779]
+      store_inertia_model: [0.00535891739, 0.288834645, 0.288669172]
       tau_dist0: [-1672.097359, -1187.284454, 0.0, -14.19372835, 67.54469553, 0.0]
 connections:
   - plant.q[1:6] -> controller.q[1:6]

@@ -76,8 +76,8 @@ def test_case3_realistic_follows_the_free_flight_within_15_mm_and_bounds_the_for
     # observed with the balance's modes and the averaging at 60 Hz, the link drag modelled, the
     # load predicted from the tables 10 % low: every force meets the 0.8 N target.
     force = force_error(r)
-    assert force[:3].max() <= 0.7  # N (0.23, 0.64, 0.52)
-    assert force[3:].max() <= 0.2  # N m (0.12; 2.6 with the believed inertia)
+    assert force[:3].max() <= 0.6  # N (0.23, 0.44, 0.375)
+    assert force[3:].max() <= 0.2  # N m (0.11; 2.6 with the believed inertia)
 
 
 def test_case3_without_the_inertial_tare_identifies_the_inertia_within_the_first_sample():
@@ -88,7 +88,7 @@ def test_case3_without_the_inertial_tare_identifies_the_inertia_within_the_first
                                                                   ("controller.inertia_identification", 0.2)])
     r = simulate(replace(scenario, results=replace(scenario.results, report=None))).results
     assert force_error(r)[:3].max() == pytest.approx(1.0, abs=0.1)  # N, Fz in the first sample
-    assert force_error(r, after=1e-3)[:3].max() <= 0.7  # N (0.64)
+    assert force_error(r, after=1e-3)[:3].max() <= 0.7  # N (0.58)
     assert force_error(r, after=4e-3)[3:].max() <= 0.3  # N m (0.22; 1.7 unidentified)
     true = np.array([0.005958059211, 0.289954602, 0.289954602])  # kg m2, the plant's 5 kg store
     identified = vectors(r, "controller.store_inertia_est", 3)[-1]
@@ -143,7 +143,7 @@ def test_inertial_tare_measures_the_moments_of_inertia_the_case3_scenario_takes(
     believed = 1.1 * true  # the 5.5 kg store the controller is given
     assert vectors(r, "controller.store_inertia_est", 3)[0] == pytest.approx(believed, rel=1e-6)
     np.testing.assert_allclose(measured[1:], true[1:], rtol=0.01)  # transverse: -0.39 %, -0.44 %
-    np.testing.assert_allclose(measured[0], true[0], rtol=0.2)  # axial, rocked through joint friction: -10.5 %
+    np.testing.assert_allclose(measured[0], true[0], rtol=0.15)  # axial, through joint 6's stiction: -10 %
     # the test scenario takes what the tare measured (its header says how it was obtained)
     case3 = load_scenario(SCENARIOS / "case3-realistic.yaml").components["controller"].parameters
     np.testing.assert_allclose(case3["store_inertia_model"], measured, rtol=1e-6)

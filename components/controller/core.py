@@ -659,6 +659,7 @@ class FreeFlightLaw:
         mech.update(q, qd, end_qdd)
         inertial = mech.inertial_wrench()
         model = self._model_read
+        model_before = model.copy()
         if self.aero_model is not None:
             # The reading shows the load the plant held over the last drive step: that of the pose
             # one drive step before the reading.
@@ -678,11 +679,23 @@ class FreeFlightLaw:
                 inertial = self._sense(inertial)
             measured_load = inertial - w
             self.aero.update(measured_load - model)
-        q_taken = 0.5 * (q + self._q_prev) if self.settings.midpoint else q
+        # The efforts the sample's motion took, the disturbance observer's input: the RNEA of the
+        # sample's mean motion (the middle's state, the mean acceleration) under the mean load the
+        # plant held. The plant holds over each drive step the load of its start, so the mean held
+        # load is that of (dt - h) / 2 into the sample, while measured_load, paired with the
+        # end-of-sample acceleration for the demand ramps, is the load of dt - h. Taken as the
+        # mean, it made the observer learn the load's rate times (dt - h) / 2 as a disturbance
+        # (Case 3: up to 1.3 N on Fy at the store with ideal drives, no friction and the exact
+        # store) and subtract it: an even 0.45 N on Fy and Fz late in Case 3.
+        h = dt / self.settings.drive_substeps
+        load_rate = self.aero.rate + (model - model_before) / dt
+        held_load = measured_load - (0.5 * (dt - h)) * load_rate
         if self.settings.midpoint:
-            effort_taken = mech.inverse_dynamics(q_taken, 0.5 * (qd + self._qd_prev), qdd, measured_load)
+            q_taken = 0.5 * (q + self._q_prev)
+            effort_taken = mech.inverse_dynamics(q_taken, 0.5 * (qd + self._qd_prev), qdd, held_load)
         else:
-            effort_taken = mech.inverse_dynamics(q, qd, qdd, measured_load)
+            q_taken = q
+            effort_taken = mech.inverse_dynamics(q, qd, qdd, held_load)
         residual = effort_taken - self.delivered - self._friction_next
         if self.disturbance_model is not None:
             residual -= self.disturbance_model.efforts(q_taken)
