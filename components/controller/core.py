@@ -123,8 +123,8 @@ class WrenchProfile:
     against its weight by the external desired wrench, rocks about its centre
     of mass while the controller identifies its inertia; a cosine, whose
     rates have no mean, where a sine would turn the store away at a steady
-    rate). An external desired
-    wrench (input ``w_des_ext``) is added throughout.
+    rate). An external desired wrench (input ``w_des_ext``) is added
+    throughout.
 
     Parameters
     ----------
