@@ -35,6 +35,9 @@ __all__ = ["SupplierVariable", "Variant", "VARIABLES", "VARIANTS", "build_varian
 
 SOURCE_DIR = Path(__file__).resolve().parent / "src"
 SOURCES = ("linear_actuator.h", "linear_actuator.c", "instance.h", "fmi2_glue.c", "fmi3_glue.c")
+GLUE_DIR = Path(__file__).resolve().parents[1] / "common" / "fmi_c"
+"""The FMI glue shared by the project's compiled FMUs; packaged into ``sources/`` beside :data:`SOURCES`."""
+GLUE_SOURCES = ("fmi_glue_core.h", "fmi2_glue_common.h", "fmi3_glue_common.h", "fmi3_co_simulation_only.h")
 STAMP_ARCNAME = "resources/build_stamp.txt"
 _FLAGS = ("-O2", "-fPIC", "-shared", "-std=gnu11", "-fvisibility=hidden", "-Wall", "-Wextra")
 _ZIP_DATE_TIME = (2020, 1, 1, 0, 0, 0)  # equal builds are byte-identical
@@ -139,11 +142,16 @@ def _fmi_header_dir() -> Path:
     return folder
 
 
+def _source_files() -> dict[str, Path]:
+    """The C sources by their name in the FMU's flat ``sources/`` folder."""
+    return {**{s: SOURCE_DIR / s for s in SOURCES}, **{s: GLUE_DIR / s for s in GLUE_SOURCES}}
+
+
 def build_stamp(name: str) -> str:
     """sha256 (hex) of everything the FMU ``name`` is built from."""
     h = hashlib.sha256()
     for part in [name.encode(), repr(VARIANTS[name]).encode(), Path(__file__).read_bytes(),
-                 *((SOURCE_DIR / s).read_bytes() for s in SOURCES)]:
+                 *(path.read_bytes() for path in _source_files().values())]:
         h.update(len(part).to_bytes(8, "little"))
         h.update(part)
     return h.hexdigest()
@@ -285,7 +293,7 @@ def _compile(variant: Variant, generated: Path, library: Path) -> None:
     if gcc is None:
         raise OSError("gcc is needed to build the supplier actuator FMUs and was not found on PATH")
     command = [gcc, *_FLAGS, f"-DFMI_VERSION={variant.fmi}", f"-I{generated}", f"-I{SOURCE_DIR}",
-               f"-I{_fmi_header_dir()}", "-o", str(library), str(SOURCE_DIR / f"fmi{variant.fmi}_glue.c"),
+               f"-I{GLUE_DIR}", f"-I{_fmi_header_dir()}", "-o", str(library), str(SOURCE_DIR / f"fmi{variant.fmi}_glue.c"),
                str(SOURCE_DIR / "linear_actuator.c"), "-lm"]
     result = subprocess.run(command, capture_output=True, text=True, check=False)
     if result.returncode != 0:
@@ -334,7 +342,8 @@ def build_variant(name: str, out_dir: Path, force: bool = False) -> Path:
             "modelDescription.xml": _model_description(name, variant, token).encode(),
             f"binaries/{_PLATFORM[variant.fmi]}/{name}.so": library.read_bytes(),
             STAMP_ARCNAME: f"sha256={stamp}\ncomponent={name}\n".encode(),
-            **{f"sources/{s}": (SOURCE_DIR / s).read_bytes() for s in SOURCES},
+            **{f"sources/{s}": path.read_bytes() for s, path in _source_files().items()},
+            "sources/model_vars.h": (work_dir / "model_vars.h").read_bytes(),  # the sources build on their own
         }
         handle, partial = tempfile.mkstemp(prefix=f".{name}-", suffix=".tmp", dir=target.parent)
         os.close(handle)

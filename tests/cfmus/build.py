@@ -106,6 +106,8 @@ from pathlib import Path
 __all__ = ["MODELS", "HOSTILE_MODELS", "TABLE_MODELS", "UNITS", "FmuBuildError", "ModelSpec", "Unit", "Variable", "bad_fmus", "build_fmu"]
 
 SOURCE_DIR = Path(__file__).resolve().parent / "src"
+# The FMI glue shared by the project's compiled FMUs (fmi_glue_core.h, fmi<v>_glue_common.h, ...).
+GLUE_DIR = Path(__file__).resolve().parents[2] / "components" / "common" / "fmi_c"
 DEFAULT_CACHE_DIR = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "cosim-test-fmus"
 PLATFORM_DIR = {2: "linux64", 3: "x86_64-linux"}
 COMPILE_FLAGS = ("-O2", "-fPIC", "-shared", "-std=gnu11", "-fvisibility=hidden", "-Wall", "-Wextra")
@@ -346,8 +348,8 @@ def build_fmu(model: str, fmi_version: int = 2, out_dir: Path | None = None,
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
         raise ValueError(f"FMU name {name!r} is not a C identifier")
 
-    sources = [SOURCE_DIR / "model_api.h", SOURCE_DIR / f"fmi{fmi_version}_common.h", SOURCE_DIR / f"{model}.c"]
-    key = _digest(Path(__file__).read_bytes(), *(p.read_bytes() for p in sources),
+    sources = [SOURCE_DIR / f for f in ("model_api.h", "model_glue.h", f"fmi{fmi_version}_common.h", f"{model}.c")]
+    key = _digest(Path(__file__).read_bytes(), *(p.read_bytes() for p in [*sources, *_glue_headers()]),
                   repr((fmi_version, name, sorted(units.items()))).encode())
     out_dir = Path(out_dir) if out_dir is not None else DEFAULT_CACHE_DIR
     fmu_path = out_dir / f"{name}-{key[:16]}" / f"{name}.fmu"
@@ -552,12 +554,17 @@ def _fmi_header_dir(fmi_version: int) -> Path:
     raise FmuBuildError(f"{header} not found under {code_dir}")
 
 
+def _glue_headers() -> list[Path]:
+    """The shared FMI glue headers, sorted (they are part of every build's cache key)."""
+    return sorted(GLUE_DIR.glob("*.h"))
+
+
 def _compile(source: Path, library: Path, fmi_version: int, generated_dir: Path) -> None:
     compiler = shutil.which("gcc")
     if compiler is None:
         raise FmuBuildError("gcc is needed to build the C test FMUs and was not found on PATH")
     command = [compiler, *COMPILE_FLAGS, f"-DFMI_VERSION={fmi_version}", f"-I{generated_dir}", f"-I{SOURCE_DIR}",
-               f"-I{_fmi_header_dir(fmi_version)}", "-o", str(library), str(source), "-lm"]
+               f"-I{GLUE_DIR}", f"-I{_fmi_header_dir(fmi_version)}", "-o", str(library), str(source), "-lm"]
     result = subprocess.run(command, capture_output=True, text=True, check=False)
     if result.returncode != 0:
         raise FmuBuildError(f"compiling {source.name} failed:\n{' '.join(command)}\n{result.stderr}")
@@ -888,7 +895,7 @@ def _build_table_fmu(model: str, fmi_version: int, out_dir: Path | None, units: 
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
         raise ValueError(f"FMU name {name!r} is not a C identifier")
     sources = [SOURCE_DIR / f for f in ("table_api.h", "table_core.h", f"table_fmi{fmi_version}.h", f"{model}.c")]
-    key = _digest(Path(__file__).read_bytes(), *(p.read_bytes() for p in sources),
+    key = _digest(Path(__file__).read_bytes(), *(p.read_bytes() for p in [*sources, *_glue_headers()]),
                   repr((fmi_version, name, sorted(units.items()))).encode())
     out_dir = Path(out_dir) if out_dir is not None else DEFAULT_CACHE_DIR
     fmu_path = out_dir / f"{name}-{key[:16]}" / f"{name}.fmu"

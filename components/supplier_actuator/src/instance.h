@@ -12,6 +12,9 @@ enum { PHASE_INSTANTIATED, PHASE_INITIALIZATION, PHASE_EVENT, PHASE_CONTINUOUS, 
        PHASE_TERMINATED, PHASE_FAILED };
 
 /* Everything an FMU state restores. */
+/* What the shared FMI glue (components/common/fmi_c) logs for a call to a failed instance. */
+#define GLUE_FAILED_FORMAT "%s: the instance has failed before"
+
 typedef struct {
     Actuator a;
     double time; /* s */
@@ -39,6 +42,9 @@ static void refresh(Instance *inst) {
     else if (inst->model_exchange) act_continuous(&inst->s.a);
     inst->dirty = 0;
 }
+
+/* Hook of the shared FMI glue: outputs are recomputed after a restored state. */
+static void glue_state_restored(Instance *inst) { inst->dirty = 1; }
 
 /* Can variable `vr` of `causality` be set now? */
 static int settable(const Instance *inst, int causality) {

@@ -1,18 +1,16 @@
 /* Version-independent part of the table-driven glue: value access through VARS[],
- * lazy model updates and event updates.  Included once, by table_api.h. */
+ * lazy model updates and event updates; logging and the entry check come from
+ * components/common/fmi_c/fmi_glue_core.h.  Included once, by table_api.h. */
 #ifndef TABLE_CORE_H
 #define TABLE_CORE_H
 
 #include <math.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
+
+#include "fmi_glue_core.h"
 
 #define N_VARS (sizeof VARS / sizeof VARS[0])
 
-static const char *const category_of_status[] = {"logAll", "logStatusWarning", "logStatusDiscard",
-                                                 "logStatusError"};
+GLUE_LOGGER(model_log, ModelStatus)
 
 static const VarInfo *find_var(unsigned vr) {
     size_t i;
@@ -21,20 +19,17 @@ static const VarInfo *find_var(unsigned vr) {
     return NULL;
 }
 
-static int unusable(Instance *inst, const char *function) {
-    if (!inst) return 1;
-    if (inst->phase == PHASE_FAILED) {
-        model_log(inst, MODEL_ERROR, "%s: instance is in the error state", function);
-        return 1;
-    }
-    return 0;
-}
-
 static void ensure_updated(Instance *inst) {
     if (inst->dirty) {
         model_update(inst);
         inst->dirty = 0;
     }
+}
+
+/* A restored state resumes at its own time; outputs are recomputed on demand. */
+static void glue_state_restored(Instance *inst) {
+    inst->last_successful_time = inst->s.time;
+    inst->dirty = 1;
 }
 
 static int before_end_of_initialization(const Instance *inst) {
@@ -120,19 +115,14 @@ static void core_event_update(Instance *inst, EventResult *result) {
 
 static Instance *core_instantiate(const char *name, const char *token, int loggingOn, void *environment,
                                   void (*logger)(void), int model_exchange) {
-    Instance *inst = (Instance *)calloc(1, sizeof(Instance));
+    Instance *inst = glue_new_instance(name, loggingOn, environment, logger);
     if (!inst) return NULL;
-    inst->name = strdup(name ? name : "");
-    inst->logging_on = loggingOn;
-    inst->environment = environment;
-    inst->logger = logger;
     inst->model_exchange = model_exchange;
     if (!token || strcmp(token, MODEL_TOKEN) != 0 || (model_exchange ? !HAS_ME : !HAS_CS)) {
         model_log(inst, MODEL_ERROR, "instantiate: %s",
                   (!token || strcmp(token, MODEL_TOKEN) != 0) ? "token does not match the model description"
                   : model_exchange ? "Model Exchange is not supported" : "Co-Simulation is not supported");
-        free(inst->name);
-        free(inst);
+        glue_free_instance(inst);
         return NULL;
     }
     table_reset(&inst->s.data);

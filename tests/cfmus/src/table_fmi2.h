@@ -1,40 +1,13 @@
 /* FMI 2.0 glue of the table-driven models: Model Exchange and Co-Simulation in one
- * binary (as the model description offers them).  Included once, by table_api.h. */
+ * binary (as the model description offers them); the functions every compiled FMU
+ * implements alike come from components/common/fmi_c/fmi2_glue_common.h.  Included
+ * once, by table_api.h. */
 #ifndef TABLE_FMI2_H
 #define TABLE_FMI2_H
 
-#include "fmi2Functions.h"
+#include "fmi2_glue_common.h"
 
-static void model_log(Instance *inst, ModelStatus status, const char *format, ...) {
-    fmi2CallbackLogger logger = (fmi2CallbackLogger)inst->logger;
-    char message[512];
-    va_list args;
-    if (!logger || (status == MODEL_OK && !inst->logging_on)) return;
-    va_start(args, format);
-    vsnprintf(message, sizeof message, format, args);
-    va_end(args);
-    logger(inst->environment, inst->name, (fmi2Status)status, category_of_status[status], message);
-}
-
-static fmi2Status unsupported(fmi2Component c, const char *function) {
-    if (c) model_log((Instance *)c, MODEL_ERROR, "%s is not supported", function);
-    return fmi2Error;
-}
-
-#define INSTANCE(function)                         \
-    Instance *inst = (Instance *)c;                \
-    if (unusable(inst, function)) return fmi2Error
-
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[]) {
-    (void)nCategories; (void)categories;
-    if (!c) return fmi2Error;
-    ((Instance *)c)->logging_on = loggingOn;
-    return fmi2OK;
-}
+static double glue_last_successful_time(const Instance *inst) { return inst->last_successful_time; }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
@@ -43,13 +16,6 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return core_instantiate(instanceName, fmuGUID, loggingOn, functions ? functions->componentEnvironment : NULL,
                             functions ? (void (*)(void))functions->logger : NULL,
                             fmuType == fmi2ModelExchange);
-}
-
-void fmi2FreeInstance(fmi2Component c) {
-    Instance *inst = (Instance *)c;
-    if (!inst) return;
-    free(inst->name);
-    free(inst);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
@@ -71,12 +37,6 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     INSTANCE("fmi2ExitInitializationMode");
     return (fmi2Status)core_exit_initialization(inst);
-}
-
-fmi2Status fmi2Terminate(fmi2Component c) {
-    INSTANCE("fmi2Terminate");
-    inst->phase = PHASE_TERMINATED;
-    return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
@@ -103,70 +63,6 @@ fmi2Status fmi2Reset(fmi2Component c) {
 GET_SET(Real, fmi2Real, T_FLOAT64)
 GET_SET(Integer, fmi2Integer, T_INT32)
 GET_SET(Boolean, fmi2Boolean, T_BOOLEAN)
-
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
-    (void)vr; (void)value;
-    return nvr ? unsupported(c, "fmi2GetString") : fmi2OK;
-}
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
-    (void)vr; (void)value;
-    return nvr ? unsupported(c, "fmi2SetString") : fmi2OK;
-}
-
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    INSTANCE("fmi2GetFMUstate");
-    if (!FMUstate) return fmi2Error;
-    if (!*FMUstate) *FMUstate = malloc(sizeof(Snapshot));
-    if (!*FMUstate) return fmi2Error;
-    memcpy(*FMUstate, &inst->s, sizeof(Snapshot));
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
-    INSTANCE("fmi2SetFMUstate");
-    if (!FMUstate) return fmi2Error;
-    memcpy(&inst->s, FMUstate, sizeof(Snapshot));
-    inst->last_successful_time = inst->s.time;
-    inst->dirty = 1;
-    return fmi2OK;
-}
-
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    (void)c;
-    if (FMUstate) {
-        free(*FMUstate);
-        *FMUstate = NULL;
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
-    (void)c; (void)FMUstate;
-    *size = sizeof(Snapshot);
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
-    if (!FMUstate || size != sizeof(Snapshot)) return unsupported(c, "fmi2SerializeFMUstate of this size");
-    memcpy(serializedState, FMUstate, sizeof(Snapshot));
-    return fmi2OK;
-}
-
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
-                                   fmi2FMUstate *FMUstate) {
-    if (size != sizeof(Snapshot)) return unsupported(c, "fmi2DeSerializeFMUstate of this size");
-    if (!*FMUstate) *FMUstate = malloc(sizeof(Snapshot));
-    if (!*FMUstate) return fmi2Error;
-    memcpy(*FMUstate, serializedState, sizeof(Snapshot));
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
-                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
-                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
-    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
-    return unsupported(c, "fmi2GetDirectionalDerivative");
-}
 
 /* --- Model Exchange ---------------------------------------------------------------- */
 
@@ -257,54 +153,12 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal
 
 /* --- Co-Simulation ------------------------------------------------------------------ */
 
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                       const fmi2Integer order[], const fmi2Real value[]) {
-    (void)vr; (void)nvr; (void)order; (void)value;
-    return unsupported(c, "fmi2SetRealInputDerivatives");
-}
-
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                        const fmi2Integer order[], fmi2Real value[]) {
-    (void)vr; (void)nvr; (void)order; (void)value;
-    return unsupported(c, "fmi2GetRealOutputDerivatives");
-}
-
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     StepResult r;
     INSTANCE("fmi2DoStep");
     (void)noSetFMUStatePriorToCurrentPoint;
     return (fmi2Status)core_do_step(inst, "fmi2DoStep", currentCommunicationPoint, communicationStepSize, &r);
-}
-
-fmi2Status fmi2CancelStep(fmi2Component c) { return unsupported(c, "fmi2CancelStep"); }
-
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    (void)s; (void)value;
-    return unsupported(c, "fmi2GetStatus");
-}
-
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    Instance *inst = (Instance *)c;
-    if (!inst || s != fmi2LastSuccessfulTime) return unsupported(c, "fmi2GetRealStatus of this kind");
-    *value = inst->last_successful_time;
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    (void)s; (void)value;
-    return unsupported(c, "fmi2GetIntegerStatus");
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    if (!c || s != fmi2Terminated) return unsupported(c, "fmi2GetBooleanStatus of this kind");
-    *value = fmi2False;
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    (void)s; (void)value;
-    return unsupported(c, "fmi2GetStringStatus");
 }
 
 #endif /* TABLE_FMI2_H */
