@@ -365,6 +365,44 @@ def test_analytic_hook_is_used_and_checked(cfmu, scenario):
         unregister_hook("Lag")
 
 
+def test_an_analytic_model_is_checked_with_smaller_pulses_where_the_default_ones_leave_the_linear_range(
+        cfmu, scenario):
+    """A stiff cubic spring at x = 0: pulses of 2e-2 see it, the small-signal model and pulses of 2e-3 do not."""
+    from cosim.linear import Perturbation, register_hook, unregister_hook
+    from cosim.linear.hooks import AnalyticModel
+
+    cfmu("SecondOrder", as_="so.fmu")
+    cfmu("Gain", as_="gain.fmu")
+    path = scenario("""
+        experiment: {stop: 2.0, step: 0.1}
+        components:
+          plant: {fmu: so.fmu, parameters: {eps: 1000.0, u: 0.0}}
+          ctrl:  {fmu: gain.fmu, parameters: {u: 0.0}}
+        connections: [ctrl.y -> plant.u]
+    """)
+
+    def small_signal(ctx):  # the linear plant: eps x^3 has no slope at x = 0
+        wn, zeta, k = (ctx.read(n) for n in ("wn", "zeta", "k"))
+        return AnalyticModel([[0.0, 1.0], [-wn * wn, -2.0 * zeta * wn]], [[0.0], [wn * wn * k]], np.eye(2),
+                             np.zeros((2, 1)), inputs=("u",), outputs=("x", "v"))
+
+    register_hook("SecondOrder", small_signal)
+    try:
+        coarse = Perturbation(relative=0.02)
+        lin = linearize(path, at=0.0, perturbation=coarse, all_outputs=True)
+        plant = lin.components["plant"]
+        assert plant.method == "analytic" and plant.consistency < 1e-3
+        assert any("reach past the component's linear range" in w and "agrees with pulses of 0.002 " in w
+                   for w in plant.warnings)
+        assert not any("analytic model differs" in w for w in plant.warnings)
+        # without smaller sizes to try, the disagreement is reported
+        stubborn = linearize(path, at=0.0, perturbation=Perturbation(relative=0.02, min_relative=0.01),
+                             all_outputs=True)
+        assert any("analytic model differs" in w for w in stubborn.components["plant"].warnings)
+    finally:
+        unregister_hook("SecondOrder")
+
+
 @pytest.mark.parametrize("at, read_at", [(0.4, 0.5), (0.5, 0.7)], ids=["ctrl-steps-at-T", "ctrl-steps-after"])
 def test_operating_point_gives_each_component_the_inputs_of_its_next_step(cfmu, scenario, at, read_at):
     """A controller stepping every 0.2 s holds at T the input of its last step; it is given that of its next.

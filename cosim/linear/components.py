@@ -446,21 +446,63 @@ def _from_model(A, B, C, D, dt: float, component: Component, h: float, measured,
     Cw, Dw = step_map_from_sampled(Ad, Bd, C, D)
     consistency, warnings = math.nan, []
     if measured is not None:
-        # The model holds at the instant; over the horizon a moving operating point drifts away
-        # from it, which is no error of the model: it is checked on the first steps only.
-        so, si = response_scales(measured, size)
-        error = np.abs(measured - _response(Ad, Bd, Cw, Dw, len(measured))) * si[None, None, :] / so[None, :, None]
-        first = min(len(measured), _MODEL_CHECK_STEPS)
-        consistency = float(np.max(error[:first], initial=0.0))
-        drift = float(np.max(error, initial=0.0))
-        if consistency > perturbation.tolerance:
-            warnings.append(f"{source} differs from the identified response to a pulse by "
-                            f"{consistency:.2g} (relative) at the first step")
-        elif drift > perturbation.tolerance:
-            warnings.append(f"{source} agrees with the identified response to a pulse at the first step "
-                            f"({consistency:.2g}) and departs from it by {drift:.2g} within {len(measured)} "
-                            f"steps: the operating point moves, and a model frozen at it drifts")
+        consistency, drift = _model_check((Ad, Bd, Cw, Dw), measured, size)
+        warnings = _model_check_warnings(source, consistency, drift, len(measured), perturbation)
     return (Ad, Bd, Cw, Dw), (Ad, Bd, C, D), continuous, consistency, 0.0, warnings
+
+
+def _model_check(step_map, measured: np.ndarray, size: np.ndarray) -> tuple[float, float]:
+    """Largest relative error of a model's pulse responses against ``measured``: at the first steps, overall.
+
+    The model holds at the instant; over the horizon a moving operating point
+    drifts away from it, which is no error of the model: it is checked on
+    the first steps only, the drift reported apart.
+    """
+    so, si = response_scales(measured, size)
+    error = np.abs(measured - _response(*step_map, len(measured))) * si[None, None, :] / so[None, :, None]
+    first = min(len(measured), _MODEL_CHECK_STEPS)
+    return float(np.max(error[:first], initial=0.0)), float(np.max(error, initial=0.0))
+
+
+def _model_check_warnings(source: str, consistency: float, drift: float, steps: int,
+                          perturbation: Perturbation) -> list[str]:
+    if consistency > perturbation.tolerance:
+        return [f"{source} differs from the identified response to a pulse by {consistency:.2g} (relative) "
+                f"at the first step"]
+    if drift > perturbation.tolerance:
+        return [f"{source} agrees with the identified response to a pulse at the first step ({consistency:.2g}) "
+                f"and departs from it by {drift:.2g} within {steps} steps: the operating point moves, and a "
+                f"model frozen at it drifts"]
+    return []
+
+
+def _check_with_smaller_pulses(probe_for, step_map, du: np.ndarray, size: np.ndarray,
+                               perturbation: Perturbation, source: str):
+    """Check a model against pulses ``check_factor`` times smaller, and again, down to ``min_relative``.
+
+    A threshold inside the component (a joint taken to be at rest below some
+    rate) answers pulses above it and below it differently; an analytic model
+    is the limit of small perturbations, so the check pulses of the default
+    size may sit on the other side. Returns ``(consistency, warnings)`` of
+    the first size the model agrees with, or None if none does.
+    """
+    f = perturbation.check_factor
+    relative, small = perturbation.relative, du
+    probe = probe_for()
+    try:
+        while relative / f >= perturbation.min_relative:
+            relative, small = relative / f, small / f
+            measured = _markov(probe, small, perturbation.horizon)
+            consistency, drift = _model_check(step_map, measured, size)
+            if consistency <= perturbation.tolerance:
+                note = (f"pulses of {perturbation.relative:g} (relative) reach past the component's linear range "
+                        f"(a threshold, a dead zone, a strong nonlinearity); {source} agrees with pulses of "
+                        f"{relative:g} ({consistency:.2g})")
+                return consistency, [note] + _model_check_warnings(source, consistency, drift,
+                                                                   len(measured), perturbation)
+    finally:
+        probe.close()
+    return None
 
 
 def _from_hook(hook, component: Component, ctx: HookContext, measured, size, perturbation: Perturbation):
@@ -630,6 +672,14 @@ def linearize_component(component: Component, slave: Slave, perturbation: Pertur
         step_map, sampled, continuous, consistency, fit, warnings = _from_identification(
             measured, scale, consistency, h, perturbation)
         method = "identified" if step_map[0].shape[0] else "static"
+    if method in ("analytic", "derivatives") and measured is not None and consistency > perturbation.tolerance:
+        # a threshold the check pulses cross and the model's small perturbations do not
+        source = "the analytic model" if hook is not None else "the continuous model from the state derivatives"
+        retried = _check_with_smaller_pulses(lambda: _Probe(slave, inputs, outputs, u0, t0, h), step_map,
+                                             perturbation.relative * scale, scale, perturbation, source)
+        if retried is not None:
+            consistency, notes = retried
+            warnings = [w for w in warnings if not w.startswith(f"{source} differs")] + notes
     Ad, Bd, Cw, Dw = step_map
     warnings = size_notes + warnings
     phase_inputs = ()
