@@ -12,6 +12,9 @@
     The tunnel axes, the mechanism origin and workspace, the store attitude
     angles (yaw, pitch, roll) used by scenarios, and the flow angles of the
     store.
+``components/common/fmi_c/``
+    C headers: the FMI 2.0 and 3.0 boilerplate of the compiled FMUs (the
+    supplier actuator and the test FMUs of ``tests/cfmus``), written once.
 
 Only numpy is needed (and pythonfmu for the mixins); importing this package imports nothing.
 """
