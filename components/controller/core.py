@@ -659,7 +659,7 @@ class FreeFlightLaw:
         mech.update(q, qd, end_qdd)
         inertial = mech.inertial_wrench()
         model = self._model_read
-        model_before = model.copy()
+        model_before = model.copy() if self.aero_model is not None else None
         if self.aero_model is not None:
             # The reading shows the load the plant held over the last drive step: that of the pose
             # one drive step before the reading.
@@ -688,7 +688,7 @@ class FreeFlightLaw:
         # (Case 3: up to 1.3 N on Fy at the store with ideal drives, no friction and the exact
         # store) and subtract it: an even 0.45 N on Fy and Fz late in Case 3.
         h = dt / self.settings.drive_substeps
-        load_rate = self.aero.rate + (model - model_before) / dt
+        load_rate = self.aero.rate if model_before is None else self.aero.rate + (model - model_before) / dt
         held_load = measured_load - (0.5 * (dt - h)) * load_rate
         if self.settings.midpoint:
             q_taken = 0.5 * (q + self._q_prev)

@@ -45,6 +45,17 @@ static fmi3Status unsupported(fmi3Instance instance, const char *function) {
     }
 #define FMI3_NO_TYPE(get, set, T) FMI3_NO_GET(get, T) FMI3_NO_SET(set, T)
 
+/* The numeric types besides Float64 and Int32, which no compiled FMU of the project uses. */
+#define FMI3_NO_OTHER_NUMERIC_TYPES                          \
+    FMI3_NO_TYPE(fmi3GetFloat32, fmi3SetFloat32, fmi3Float32) \
+    FMI3_NO_TYPE(fmi3GetInt8, fmi3SetInt8, fmi3Int8)          \
+    FMI3_NO_TYPE(fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8)       \
+    FMI3_NO_TYPE(fmi3GetInt16, fmi3SetInt16, fmi3Int16)       \
+    FMI3_NO_TYPE(fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16)    \
+    FMI3_NO_TYPE(fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32)    \
+    FMI3_NO_TYPE(fmi3GetInt64, fmi3SetInt64, fmi3Int64)       \
+    FMI3_NO_TYPE(fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64)
+
 /* A function without arguments but the instance that the FMU does not support. */
 #define FMI3_UNSUPPORTED_0(name) \
     fmi3Status name(fmi3Instance instance) { return unsupported(instance, #name); }

@@ -21,7 +21,24 @@
 
 /* FMI 2.0 and 3.0 (and the models' ModelStatus) number OK 0 and Error 3. */
 #define GLUE_OK 0
+#define GLUE_WARNING 1
+#define GLUE_DISCARD 2
 #define GLUE_ERROR 3
+
+/* After a model's doStep from t over h with `status`: the time advances on OK or Warning,
+ * the last successful time stays at t on a Discard, an Error fails the instance (for glues
+ * whose Instance has s.time and last_successful_time). */
+#define GLUE_RECORD_STEP(inst, t, h, status)                                               \
+    do {                                                                                   \
+        if ((int)(status) <= GLUE_WARNING) {                                               \
+            (inst)->s.time = (t) + (h);                                                    \
+            (inst)->last_successful_time = (inst)->s.time;                                 \
+        } else if ((int)(status) == GLUE_DISCARD) {                                        \
+            (inst)->last_successful_time = (t);                                            \
+        } else {                                                                           \
+            (inst)->phase = PHASE_FAILED;                                                  \
+        }                                                                                  \
+    } while (0)
 
 #ifndef GLUE_FAILED_FORMAT
 #define GLUE_FAILED_FORMAT "%s: instance is in the error state"

@@ -135,14 +135,7 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
 }
 
 /* Variable types no model uses (String comes with the shared glue). */
-FMI3_NO_TYPE(fmi3GetFloat32, fmi3SetFloat32, fmi3Float32)
-FMI3_NO_TYPE(fmi3GetInt8, fmi3SetInt8, fmi3Int8)
-FMI3_NO_TYPE(fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8)
-FMI3_NO_TYPE(fmi3GetInt16, fmi3SetInt16, fmi3Int16)
-FMI3_NO_TYPE(fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16)
-FMI3_NO_TYPE(fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32)
-FMI3_NO_TYPE(fmi3GetInt64, fmi3SetInt64, fmi3Int64)
-FMI3_NO_TYPE(fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64)
+FMI3_NO_OTHER_NUMERIC_TYPES
 FMI3_NO_TYPE(fmi3GetBoolean, fmi3SetBoolean, fmi3Boolean)
 
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,

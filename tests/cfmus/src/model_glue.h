@@ -18,14 +18,7 @@ static ModelStatus checked_step(Instance *inst, const char *function, double t, 
         return MODEL_ERROR;
     }
     status = model_do_step(inst, t, h);
-    if (status <= MODEL_WARNING) {
-        inst->s.time = t + h;
-        inst->last_successful_time = inst->s.time;
-    } else if (status == MODEL_DISCARD) {
-        inst->last_successful_time = t;
-    } else {
-        inst->phase = PHASE_FAILED;
-    }
+    GLUE_RECORD_STEP(inst, t, h, status);
     return status;
 }
 

@@ -157,14 +157,7 @@ static ModelStatus core_do_step(Instance *inst, const char *function, double t, 
     }
     ensure_updated(inst);
     status = model_do_step(inst, t, h, result);
-    if (status <= MODEL_WARNING) {
-        inst->s.time = t + h;
-        inst->last_successful_time = inst->s.time;
-    } else if (status == MODEL_DISCARD) {
-        inst->last_successful_time = t;
-    } else {
-        inst->phase = PHASE_FAILED;
-    }
+    GLUE_RECORD_STEP(inst, t, h, status);
     inst->dirty = 1;
     return status;
 }
