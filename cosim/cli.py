@@ -96,7 +96,7 @@ def _cmd_run(args) -> int:
         if s.status != "failed":
             return EXIT_FAILED
     if s.status == "failed":
-        _err(s.error["message"] if s.error else "run failed")
+        _err(_from_scenario(args.scenario, s.error["message"] if s.error else "run failed"))
         print(f"cosim: rows computed before the failure are in {out / 'results.csv'}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
@@ -307,6 +307,11 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _from_scenario(scenario, message: str) -> str:
+    """``message`` led by the scenario file it came from, unless it already names it first."""
+    return message if message.startswith(str(scenario)) else f"{scenario}: {message}"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``cosim`` command; returns the exit code."""
     parser = build_parser()
@@ -318,7 +323,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"cosim: error: {prob}", file=sys.stderr)
         return EXIT_USER
     except CosimError as exc:
-        _err(str(exc))
+        source = getattr(args, "scenario", None)
+        _err(str(exc) if source is None else _from_scenario(source, str(exc)))
         return EXIT_USER if exc.user_error else EXIT_FAILED
     except KeyboardInterrupt:
         _err("interrupted")

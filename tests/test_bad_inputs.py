@@ -227,6 +227,8 @@ def check(case: Case, folder: Path, code: int, err: str) -> None:
     lines = err.strip().splitlines()
     assert code == case.code, err
     assert lines and lines[0].startswith("cosim: error: ") and case.message in lines[0], lines
+    if case.argv[0] == "run":
+        assert str(folder / "s.yaml") in lines[0], lines  # the scenario the error came from
     if case.code == USER:
         assert len(lines) == 1, err  # one problem, one line
         assert not (folder / "out").exists()  # nothing ran

@@ -250,7 +250,7 @@ def test_wrench_profile_rocks_the_store_with_cosine_moments_from_the_release_on(
     t = 0.1 + 0.03
     expected = [0.2 * math.cos(2 * math.pi * 6.0 * 0.03), 3.0 * math.cos(2 * math.pi * 4.0 * 0.03), 0.0]
     np.testing.assert_allclose(profile.desired(t, hold, external)[3:], expected, atol=1e-12)
-    with pytest.raises(ValueError, match="positive frequency"):
+    with pytest.raises(ValueError, match="excitation_hz must be positive"):
         WrenchProfile(excitation_moment=(0.0, 1.0, 0.0), excitation_hz=(1.0, 0.0, 1.0))
     with pytest.raises(ValueError, match="as many values"):
         WrenchProfile(excitation_moment=(1.0,), excitation_hz=(1.0, 2.0))

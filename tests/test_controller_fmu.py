@@ -202,3 +202,8 @@ def test_a_non_positive_tared_moment_of_inertia_is_refused_when_initialisation_e
     with pytest.raises(FMICallException):
         Instance(fmu, dict(PARAMETERS, **{"store_inertia_model[1]": 0.0055, "store_inertia_model[2]": -0.3,
                                          "store_inertia_model[3]": 0.3}))
+
+
+def test_an_excitation_without_a_frequency_is_refused_when_initialisation_ends(fmu):
+    with pytest.raises(FMICallException):
+        Instance(fmu, dict(PARAMETERS, **{"excitation_moment[2]": 3.0, "excitation_hz[2]": 0.0}))

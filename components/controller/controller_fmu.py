@@ -299,7 +299,10 @@ class MssForceController(CoreStateMixin, Fmi2Slave):
 
             def getter(i: int = i) -> float:
                 if is_output and self._initializing:
-                    self._preview()
+                    try:
+                        self._preview()
+                    except ValueError:
+                        pass  # bad parameters: exitInitializationMode refuses them, with the message
                 return float(buffer[i])
             self.register_variable(Real(
                 f"{name}[{i + 1}]", **kind, description=text.format(i=i + 1, label=_WRENCH_LABELS[i]),

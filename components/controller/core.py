@@ -158,7 +158,8 @@ class WrenchProfile:
         if len(self.excitation_moment) != len(self.excitation_hz) or len(self.excitation_moment) > 3:
             raise ValueError("excitation_moment and excitation_hz need as many values, at most three")
         if any(a != 0.0 and not f > 0.0 for a, f in zip(self.excitation_moment, self.excitation_hz)):
-            raise ValueError(f"an excitation moment needs a positive frequency, got {self.excitation_hz} Hz")
+            raise ValueError(f"excitation_hz must be positive where excitation_moment is not 0, got "
+                             f"{list(self.excitation_hz)} Hz")
 
     def released(self, t: float) -> bool:
         """True from the release time on (with a margin of a nanosecond for grid times)."""
