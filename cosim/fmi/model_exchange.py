@@ -42,7 +42,7 @@ from fmpy.fmi3 import FMU3Model
 
 from ..errors import FmuError, StepError
 from .description import FmuDescription, Variable
-from .slave import Slave, instantiate_fmi2
+from .slave import Slave, fmi3_logger, instantiate_fmi2, load_binary
 
 __all__ = ["ModelExchangeSlave", "create_model_exchange_slave", "MAX_EVENT_ITERATIONS"]
 
@@ -394,17 +394,8 @@ class _ModelExchange2(ModelExchangeSlave):
 
 class _ModelExchange3(ModelExchangeSlave):
     def instantiate(self) -> None:
-        d = self.desc
-        try:
-            self._fmu = FMU3Model(guid=d.guid, unzipDirectory=str(d.unzip_dir),
-                                  modelIdentifier=d.model_identifier, instanceName=self.name)
-        except Exception as exc:
-            raise FmuError(f"cannot load the binary: {exc}", str(d.path), self.name) from None
-
-        def logger(env, status, category, message):
-            self._on_log(status, category, message)
-
-        self._guard("fmi3InstantiateModelExchange", self._fmu.instantiate, False, True, logger)
+        load_binary(self, FMU3Model)
+        self._guard("fmi3InstantiateModelExchange", self._fmu.instantiate, False, True, fmi3_logger(self))
 
     def enter_initialization(self, start: float, stop: float | None) -> None:
         self.time = start

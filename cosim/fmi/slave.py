@@ -382,18 +382,30 @@ class Slave:
             self.free_state(state)
 
 
-def instantiate_fmi2(slave: Slave, fmu_class) -> None:
-    """Load an FMI 2.0 binary as ``fmu_class`` (fmpy's FMU2Slave or FMU2Model) and instantiate it.
-
-    The FMU's log messages go to ``slave.log`` (logging on: the messages
-    that explain a failure are often sent only then).
-    """
+def load_binary(slave: Slave, fmu_class) -> None:
+    """Load the FMU's binary as ``fmu_class`` (an fmpy FMU2/FMU3 Slave or Model) into ``slave._fmu``."""
     d = slave.desc
     try:
         slave._fmu = fmu_class(guid=d.guid, unzipDirectory=str(d.unzip_dir),
                                modelIdentifier=d.model_identifier, instanceName=slave.name)
     except Exception as exc:
         raise FmuError(f"cannot load the binary: {exc}", str(d.path), slave.name) from None
+
+
+def fmi3_logger(slave: Slave):
+    """The FMI 3.0 log callback that hands the FMU's messages to ``slave.log``."""
+    def logger(env, status, category, message):
+        slave._on_log(status, category, message)
+    return logger
+
+
+def instantiate_fmi2(slave: Slave, fmu_class) -> None:
+    """Load an FMI 2.0 binary as ``fmu_class`` (fmpy's FMU2Slave or FMU2Model) and instantiate it.
+
+    The FMU's log messages go to ``slave.log`` (logging on: the messages
+    that explain a failure are often sent only then).
+    """
+    load_binary(slave, fmu_class)
 
     def logger(env, instance, status, category, message):
         slave._on_log(status, category, message)
@@ -434,17 +446,9 @@ class _Slave2(Slave):
 
 class _Slave3(Slave):
     def instantiate(self) -> None:
-        d = self.desc
-        try:
-            self._fmu = FMU3Slave(guid=d.guid, unzipDirectory=str(d.unzip_dir),
-                                  modelIdentifier=d.model_identifier, instanceName=self.name)
-        except Exception as exc:
-            raise FmuError(f"cannot load the binary: {exc}", str(d.path), self.name) from None
-
-        def logger(env, status, category, message):
-            self._on_log(status, category, message)
-
-        self._guard("fmi3InstantiateCoSimulation", self._fmu.instantiate, False, True, False, False, logger)
+        load_binary(self, FMU3Slave)
+        self._guard("fmi3InstantiateCoSimulation", self._fmu.instantiate, False, True, False, False,
+                    fmi3_logger(self))
 
     def enter_initialization(self, start: float, stop: float | None) -> None:
         self.time = start
